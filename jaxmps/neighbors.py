@@ -1,0 +1,86 @@
+"""Neighbours: a thin wrapper around jax-md's dense cell-list neighbour list.
+
+Owns the shift into jax-md's positive box, the pair mask (dummy particles are never centres) and
+the rebuild decision; must not compute physics.
+
+jax-md stores pairs with |r| < cutoff + skin; the physics masks r < re itself. The list stays
+valid while every particle has moved less than skin/2 from the positions of the last build.
+Because one step moves particles again after the check (predictor, corrector), the rebuild is
+forced early: when max |r - r_ref| + 2 dt (max |u| + g dt) >= skin/2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+from jax_md import partition, space
+
+__all__ = ["NeighborPlan", "make_plan"]
+
+
+@dataclass(frozen=True)
+class NeighborPlan:
+    """Static neighbour-list settings and the jax-md functions built from them."""
+
+    cutoff: float
+    skin: float
+    origin: np.ndarray
+    box: np.ndarray
+    fns: Any
+
+    def allocate(self, position: Array | np.ndarray, extra_capacity: int = 0):
+        """Allocate a list (not jittable: reads occupancy into Python ints)."""
+        return self.fns.allocate(jnp.asarray(position) - self.origin,
+                                 extra_capacity=extra_capacity)
+
+    def update(self, position: Array, nbrs, velocity_bound: Array, dt: float):
+        """Update (jittable); rebuilds when the displacement criterion above says so.
+
+        Returns (nbrs, rebuilt) with ``rebuilt`` a bool scalar.
+        """
+        shifted = position - self.origin
+        disp = jnp.max(jnp.sum((shifted - nbrs.reference_position) ** 2, axis=1))
+        need = jnp.sqrt(disp) + 2.0 * dt * velocity_bound >= 0.5 * self.skin
+        ref = jnp.where(need, nbrs.reference_position + 1e6, nbrs.reference_position)
+        nbrs = self.fns.update(shifted, nbrs.set(reference_position=ref))
+        return nbrs, need
+
+
+def make_plan(
+    cutoff: float,
+    skin: float,
+    bounds: tuple[float, float, float, float],
+    centre_mask: np.ndarray,
+    capacity_multiplier: float = 1.3,
+) -> NeighborPlan:
+    """Plan a dense neighbour list for ``cutoff`` (m) with ``skin`` (m) over ``bounds`` (m).
+
+    ``centre_mask`` (N,) bool: particles whose rows are needed (dummies are not); rows of the
+    others are emptied, which keeps their pairs out of every sweep.
+    """
+    x_min, z_min, x_max, z_max = bounds
+    cell = cutoff + skin
+    origin = np.array([x_min - cell, z_min - cell])
+    box = np.array([x_max - x_min + 2 * cell, z_max - z_min + 2 * cell])
+    box = np.maximum(box, 3.5 * cell)  # fewer than 3 cells silently disables the cell list
+    n = len(centre_mask)
+    drop_row = jnp.asarray(~np.asarray(centre_mask, bool))
+
+    def mask_fn(idx):
+        return jnp.where(drop_row[:, None], n, idx)
+
+    displacement, _ = space.free()
+    fns = partition.neighbor_list(
+        displacement,
+        jnp.asarray(box),
+        cutoff,
+        dr_threshold=skin,
+        capacity_multiplier=capacity_multiplier,
+        format=partition.Dense,
+        custom_mask_function=mask_fn,
+    )
+    return NeighborPlan(cutoff=cutoff, skin=skin, origin=origin, box=box, fns=fns)

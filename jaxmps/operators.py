@@ -1,0 +1,156 @@
+"""MPS operators over positions and a dense neighbour array (pure JAX functions).
+
+Owns the pair geometry and the discrete operators of the seed: number density, Laplacian,
+corrected pressure gradient with the neighbourhood minimum pressure, and the artificial
+viscosity. Must not know about kinds, scenes or time stepping: callers pass masks.
+
+Neighbours are a dense ``idx`` array of shape (N, K): row i lists the neighbours j of particle
+i, padded with the value N. All pair quantities have shape (N, K). Every distance is masked
+before the square root and the division ("double where"), so padded slots and coincident
+particles give finite values and finite gradients: a coincident pair contributes nothing.
+Lengths in m, pressures in Pa.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+from jax import Array
+
+__all__ = [
+    "PairGeometry",
+    "pair_geometry",
+    "weight",
+    "gather",
+    "number_density",
+    "laplacian",
+    "corrective_matrix",
+    "gradient",
+    "neighbourhood_min",
+    "artificial_viscosity",
+]
+
+
+class PairGeometry(NamedTuple):
+    """rij = r_j - r_i (N, K, 2) m; r (N, K) m (1 where invalid); valid (N, K) bool."""
+
+    rij: Array
+    r: Array
+    valid: Array
+
+
+def gather(values: Array, idx: Array, fill: float | int | bool = 0) -> Array:
+    """values[idx] with the padding index N mapped to ``fill``; shape (N, K, ...)."""
+    pad = jnp.full((1,) + values.shape[1:], fill, dtype=values.dtype)
+    return jnp.concatenate([values, pad], axis=0)[idx]
+
+
+def pair_geometry(position: Array, idx: Array) -> PairGeometry:
+    """Pair vectors and distances for a dense neighbour array; coincident pairs are invalid."""
+    n = position.shape[0]
+    pj = gather(position, idx)
+    rij = pj - position[:, None, :]
+    r2 = jnp.sum(rij * rij, axis=-1)
+    valid = (idx < n) & (r2 > 0)
+    r = jnp.sqrt(jnp.where(valid, r2, 1.0))
+    return PairGeometry(rij=rij, r=r, valid=valid)
+
+
+def weight(geom: PairGeometry, re: float) -> Array:
+    """MPS weight re/r - 1 for 0 < r < re (m), else 0; shape (N, K)."""
+    inside = geom.valid & (geom.r < re)
+    return jnp.where(inside, re / geom.r - 1.0, 0.0)
+
+
+def number_density(w: Array, mask_j: Array | None = None) -> Array:
+    """n_i = sum_j w_ij over neighbours allowed by ``mask_j`` (N, K); shape (N,)."""
+    if mask_j is not None:
+        w = jnp.where(mask_j, w, 0.0)
+    return jnp.sum(w, axis=1)
+
+
+def laplacian(phi: Array, idx: Array, w: Array, coef: float) -> Array:
+    """<lap phi>_i = coef sum_j (phi_j - phi_i) w_ij, coef = 2d/(lambda0 n0) (1/m^2).
+
+    ``phi`` has shape (N,) or (N, C); ``w`` must already be zero for excluded pairs.
+    """
+    pj = gather(phi, idx)
+    if phi.ndim == 1:
+        return coef * jnp.sum((pj - phi[:, None]) * w, axis=1)
+    return coef * jnp.sum((pj - phi[:, None, :]) * w[..., None], axis=1)
+
+
+def corrective_matrix(geom: PairGeometry, w: Array, n0: float) -> Array:
+    """C_i = (1/n0) sum_j (e_ij outer e_ij) w_ij with e = rij/r; shape (N, 2, 2)."""
+    e = geom.rij / geom.r[..., None]
+    return jnp.einsum("nk,nka,nkb->nab", w, e, e) / n0
+
+
+def neighbourhood_min(p: Array, idx: Array, w: Array) -> Array:
+    """P^_i = min(P_i, min over j with w_ij > 0 of P_j); shape (N,)."""
+    pj = gather(p, idx, fill=jnp.inf)
+    pj = jnp.where(w > 0, pj, jnp.inf)
+    return jnp.minimum(p, jnp.min(pj, axis=1))
+
+
+def gradient(
+    p: Array,
+    p_ref: Array,
+    idx: Array,
+    geom: PairGeometry,
+    w: Array,
+    n0: float,
+    correct: bool = True,
+    det_min: float = 0.2,
+) -> Array:
+    """Corrected gradient C_i^-1 (1/n0) sum_j (P_j - P_ref_i) rij w_ij / r_ij^2; (N, 2).
+
+    With ``p_ref = p`` it is exact for linear fields on any non-degenerate stencil; with
+    ``p_ref`` the neighbourhood minimum it is the seed's stabilised form. Where
+    det(C_i) < det_min / d^2 (one-sided or sparse neighbourhoods) the uncorrected form
+    (d/n0) sum_j ... is used instead (d = 2).
+    """
+    pj = gather(p, idx)
+    coef = jnp.where(w > 0, (pj - p_ref[:, None]) * w / (geom.r * geom.r), 0.0)
+    vec = jnp.einsum("nk,nka->na", coef, geom.rij) / n0
+    plain = 2.0 * vec
+    if not correct:
+        return plain
+    c = corrective_matrix(geom, w, n0)
+    a, b, d = c[:, 0, 0], c[:, 0, 1], c[:, 1, 1]
+    det = a * d - b * b
+    ok = det > det_min / 4.0
+    inv_det = 1.0 / jnp.where(ok, det, 1.0)
+    gx = inv_det * (d * vec[:, 0] - b * vec[:, 1])
+    gz = inv_det * (-b * vec[:, 0] + a * vec[:, 1])
+    corrected = jnp.stack([gx, gz], axis=1)
+    return jnp.where(ok[:, None], corrected, plain)
+
+
+def artificial_viscosity(
+    u: Array,
+    idx: Array,
+    geom: PairGeometry,
+    w_mask: Array,
+    re: float,
+    c: float,
+    n0: float,
+    delta: Array | float,
+    approaching_only: bool = False,
+) -> Array:
+    """The seed's artificial viscosity acceleration (m/s^2), shape (N, 2).
+
+    a_i = (delta c / n0) sum_j [u_ji . r_ji / (r_ji^2 + 0.01 re^2)] (re / r_ji)^2 r_ji / r_ji,
+    with u_ji = u_j - u_i, r_ji = r_j - r_i, over pairs where ``w_mask`` (N, K) is true.
+    Approaching pairs (u_ji . r_ji < 0) are pushed apart.
+    """
+    uj = gather(u, idx)
+    uij = uj - u[:, None, :]
+    dot = jnp.sum(uij * geom.rij, axis=-1)
+    if approaching_only:
+        dot = jnp.minimum(dot, 0.0)
+    r = geom.r
+    s = dot / (r * r + 0.01 * re * re) * (re / r) ** 2 / r
+    s = jnp.where(w_mask, s, 0.0)
+    return (delta * c / n0) * jnp.einsum("nk,nka->na", s, geom.rij)

@@ -1,0 +1,500 @@
+"""Scenes: the validated, static description of a simulation.
+
+A scene is data: its type (``tank``, ``dam_break`` or ``flume``), geometry, resolution, physics
+switches and the components it declares (gauges, wavemaker, absorber, probes). It is resolved
+once, outside ``jit``, from a built-in TOML file or a user's TOML file plus ``--set`` overrides,
+and validated against :data:`SCHEMA`, the single source of truth for every key (type, unit,
+default, allowed range or choices, meaning). Nothing in this module touches JAX.
+
+Coordinates used by every key: x = 0 at the inner face of the left wall (the paddle's mean face in
+a flume), z = 0 at the bed (inner face of the floor); SI units.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "SCHEMA",
+    "Key",
+    "Scene",
+    "SceneError",
+    "builtin_scenes",
+    "load_scene",
+    "parse_override",
+    "to_toml",
+]
+
+
+class SceneError(ValueError):
+    """A scene that cannot be run: the message names the key, the value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scene key: dotted name, python type, default, unit, bounds, choices, scene types."""
+
+    name: str
+    type: type
+    default: Any
+    unit: str
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    choices: tuple[Any, ...] | None = None
+    types: tuple[str, ...] = ("tank", "dam_break", "flume")
+    item_type: type | None = None  # for lists
+
+
+ALL = ("tank", "dam_break", "flume")
+TANKS = ("tank", "dam_break")
+
+
+def _k(name, typ, default, unit, doc, lo=None, hi=None, lo_open=False, choices=None, types=ALL,
+       item_type=None) -> Key:
+    return Key(name, typ, default, unit, doc, lo, hi, lo_open, choices, types, item_type)
+
+
+SCHEMA: dict[str, Key] = {
+    k.name: k
+    for k in [
+        _k("type", str, "tank", "-", "scene type", choices=ALL),
+        _k("name", str, "custom", "-", "scene name (free text)"),
+        # time
+        _k("time.duration", float, 1.0, "s", "simulated time", 0.0, 1e5, lo_open=True),
+        _k("time.dt", float, 1e-3, "s", "time step", 0.0, 0.05, lo_open=True),
+        # particles
+        _k("particles.spacing", float, 0.02, "m", "initial particle spacing l0", 1e-4, 1.0),
+        _k("particles.wall_layers", int, 2, "-", "wall particle layers (in the PPE)", 1, 4),
+        _k("particles.dummy_layers", int, 2, "-", "dummy particle layers (number density only)",
+           0, 6),
+        # physics
+        _k("physics.rho", float, 1000.0, "kg/m^3", "fluid density", 1.0, 1e5),
+        _k("physics.g", float, 9.807, "m/s^2", "gravity (acts along -z)", 0.0, 100.0),
+        _k("physics.nu", float, 1e-6, "m^2/s", "kinematic viscosity", 0.0, 1.0),
+        _k("physics.c", float, 25.0, "m/s",
+           "numerical sound speed (alpha = 1/(rho c^2)); sets compressibility and CG cost",
+           0.1, 1e4),
+        _k("physics.delta", float, 0.01, "-",
+           "artificial viscosity coefficient of the seed (default of Params.delta)", 0.0, 10.0),
+        _k("physics.av_approaching_only", bool, False, "-",
+           "apply the artificial viscosity to approaching pairs only"),
+        _k("physics.B", float, 500.0, "1/s", "Kondo-Koshizuka B at dt = 1 ms", 0.0, 1e6),
+        _k("physics.Gamma", float, 50000.0, "1/s^2", "Kondo-Koshizuka Gamma at dt = 1 ms",
+           0.0, 1e9),
+        _k("physics.source_scaling", str, "dimensionless", "-",
+           "'dimensionless' keeps B dt and Gamma dt^2 at their 1 ms values; 'fixed' keeps B, Gamma",
+           choices=("dimensionless", "fixed")),
+        _k("physics.re_n", float, 2.1, "l0",
+           "radius for number density, free surface and gradient", 1.5, 4.5),
+        _k("physics.re_lap", float, 3.1, "l0", "radius for the Laplacian (PPE, viscosity)",
+           1.5, 4.5),
+        _k("physics.beta", float, 0.97, "-", "free surface if n* < beta n0 (and count test)",
+           0.5, 1.0),
+        _k("physics.count_ratio", float, 0.85, "-",
+           "auxiliary surface test: neighbour count < count_ratio N0 (0 disables)", 0.0, 1.0),
+        _k("physics.clamp_negative", bool, True, "-", "clamp negative PPE pressures to zero"),
+        _k("physics.gradient_correction", bool, True, "-", "use the corrective matrix C_i"),
+        _k("physics.det_min", float, 0.2, "-",
+           "fall back to the uncorrected gradient where det(C_i) < det_min / d^2", 0.0, 1.0),
+        _k("physics.collision", bool, False, "-", "inelastic collision guard for close pairs"),
+        _k("physics.collision_distance", float, 0.5, "l0", "collision guard distance", 0.1, 1.0),
+        _k("physics.restitution", float, 0.2, "-", "collision guard restitution", 0.0, 1.0),
+        # solver
+        _k("solver.dtype", str, "float32", "-", "floating point precision",
+           choices=("float32", "float64")),
+        _k("solver.cg_tol", float, 1e-5, "-", "CG relative residual tolerance", 1e-14, 1e-1),
+        _k("solver.cg_maxiter", int, 500, "-", "CG iteration cap", 1, 100000),
+        _k("solver.skin", float, 0.3, "l0", "neighbour-list skin", 0.0, 3.0),
+        _k("solver.capacity_multiplier", float, 1.3, "-", "neighbour-list capacity margin",
+           1.0, 4.0),
+        _k("solver.chunk_steps", int, 250, "-", "steps per lax.scan chunk", 1, 100000),
+        # output
+        _k("output.frame_interval", float, 0.1, "s", "interval between saved frames (0: none)",
+           0.0, 1e5),
+        # tank geometry
+        _k("tank.length", float, 1.0, "m", "inner length of the tank", 0.0, 100.0, lo_open=True,
+           types=TANKS),
+        _k("tank.height", float, 0.6, "m", "height of the side walls", 0.0, 100.0, lo_open=True,
+           types=TANKS),
+        _k("tank.depth", float, 0.5, "m", "still-water depth filling the tank", 0.0, 100.0,
+           lo_open=True, types=("tank",)),
+        _k("dam.width", float, 0.2, "m", "water column width (against the left wall)", 0.0,
+           100.0, lo_open=True, types=("dam_break",)),
+        _k("dam.height", float, 0.4, "m", "water column height", 0.0, 100.0, lo_open=True,
+           types=("dam_break",)),
+        # flume geometry and waves
+        _k("flume.length", float, 15.0, "m", "flume length from the paddle's mean face", 0.0,
+           1000.0, lo_open=True, types=("flume",)),
+        _k("flume.depth", float, 0.64, "m", "still-water depth", 0.0, 100.0, lo_open=True,
+           types=("flume",)),
+        _k("flume.height", float, 1.0, "m", "height of the walls and paddle", 0.0, 100.0,
+           lo_open=True, types=("flume",)),
+        _k("wave.height", float, 0.15, "m", "target wave height H", 0.0, 100.0, lo_open=True,
+           types=("flume",)),
+        _k("wave.period", float, 2.0, "s", "wave period T", 0.0, 1000.0, lo_open=True,
+           types=("flume",)),
+        _k("wave.order", int, 2, "-", "wavemaker theory order (2: Madsen)", choices=(1, 2),
+           types=("flume",)),
+        _k("wave.ramp_periods", float, 2.0, "T", "raised-cosine ramp of the paddle", 0.0, 100.0,
+           types=("flume",)),
+        _k("wavemaker.kind", str, "piston", "-", "paddle type", choices=("piston", "flap"),
+           types=("flume",)),
+        _k("absorber.kind", str, "damping", "-", "far-end absorber",
+           choices=("relaxation", "damping", "none"), types=("flume",)),
+        _k("absorber.length", float, 0.0, "m", "absorber length (0: one wavelength)", 0.0, 1000.0,
+           types=("flume",)),
+        _k("absorber.strength", float, 10.0, "1/s",
+           "damping rate beta_d (damping) or relaxation rate coef/dt (relaxation)", 0.0, 1e6,
+           types=("flume",)),
+        # gauges and probes
+        _k("gauges.x", list, [], "m", "free-surface gauge positions", item_type=float),
+        _k("gauges.interval", float, 0.02, "s", "gauge sampling interval", 0.0, 1e5,
+           lo_open=True),
+        _k("gauges.width", float, 2.0, "l0", "half-width of the gauges' smooth kernel", 0.5,
+           10.0),
+        _k("probes.points", list, [], "m", "pressure probes [[x, z], ...]", item_type=list),
+    ]
+}
+
+
+def _type_name(t: type) -> str:
+    return {float: "a number", int: "an integer", bool: "true or false", str: "a string",
+            list: "a list"}[t]
+
+
+def _coerce(key: Key, value: Any) -> Any:
+    """Return the value converted to the key's type or raise SceneError naming the problem."""
+    name = key.name
+    if key.type is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise SceneError(f"{name}: {value!r} is not a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise SceneError(f"{name}: {value!r} is not finite")
+    elif key.type is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise SceneError(f"{name}: {value!r} is not an integer")
+    elif key.type is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"{name}: {value!r} is not true or false")
+    elif key.type is str:
+        if not isinstance(value, str):
+            raise SceneError(f"{name}: {value!r} is not a string")
+    elif key.type is list:
+        if not isinstance(value, list):
+            raise SceneError(f"{name}: {value!r} is not a list")
+        if key.name == "probes.points":
+            out = []
+            for p in value:
+                if (not isinstance(p, list) or len(p) != 2
+                        or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                                   for v in p)):
+                    raise SceneError(f"{name}: {p!r} is not a point [x, z] in metres")
+                out.append([float(p[0]), float(p[1])])
+            value = out
+        else:
+            for v in value:
+                if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                    raise SceneError(f"{name}: {v!r} in {value!r} is not a number")
+            value = [float(v) for v in value]
+    if key.choices is not None and value not in key.choices:
+        allowed = ", ".join(repr(c) for c in key.choices)
+        raise SceneError(f"{name}: {value!r} is not one of {allowed}")
+    if key.type in (float, int) and (key.lo is not None or key.hi is not None):
+        lo, hi = key.lo, key.hi
+        bad = (lo is not None and (value <= lo if key.lo_open else value < lo)) or (
+            hi is not None and value > hi)
+        if bad:
+            left = "(" if key.lo_open else "["
+            raise SceneError(f"{name}: {value!r} is outside the allowed range {left}{lo}, {hi}] "
+                             f"{key.unit}")
+    return value
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, name + "."))
+        else:
+            out[name] = v
+    return out
+
+
+def _unknown(name: str, scene_type: str) -> SceneError:
+    valid = [k for k, key in SCHEMA.items() if scene_type in key.types]
+    near = difflib.get_close_matches(name, valid, n=1, cutoff=0.6)
+    hint = f" (did you mean {near[0]!r}?)" if near else ""
+    if name in SCHEMA:
+        return SceneError(f"{name}: not a key of a {scene_type!r} scene{hint}")
+    return SceneError(f"{name}: unknown key{hint}; `jaxmps show` lists the keys")
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one ``key=value`` override; the value is a TOML value (``1.5``, ``"a"``, ``[1, 2]``).
+
+    A bare word that is not valid TOML (``piston``) is taken as a string.
+    """
+    if "=" not in text:
+        raise SceneError(f"--set {text!r}: expected key=value")
+    key, raw = text.split("=", 1)
+    key, raw = key.strip(), raw.strip()
+    if not key:
+        raise SceneError(f"--set {text!r}: empty key")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        if raw and all(ch.isalnum() or ch in "_-" for ch in raw) and not raw[0].isdigit():
+            value = raw
+        else:
+            raise SceneError(f"{key}: {raw!r} is not a TOML value") from None
+    return key, value
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A resolved, validated scene. ``values`` maps every applicable dotted key to its value."""
+
+    values: Mapping[str, Any] = field(repr=False)
+
+    def __getitem__(self, key: str) -> Any:
+        return self.values[key]
+
+    @property
+    def type(self) -> str:
+        return self.values["type"]
+
+    @property
+    def name(self) -> str:
+        return self.values["name"]
+
+    @property
+    def l0(self) -> float:
+        return self.values["particles.spacing"]
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self["time.duration"] / self["time.dt"]))
+
+    @property
+    def has_gauges(self) -> bool:
+        return len(self["gauges.x"]) > 0
+
+    @property
+    def has_probes(self) -> bool:
+        return len(self["probes.points"]) > 0
+
+    @property
+    def has_wavemaker(self) -> bool:
+        return self.type == "flume"
+
+    @property
+    def has_absorber(self) -> bool:
+        return self.type == "flume" and self["absorber.kind"] != "none"
+
+    @property
+    def inner_length(self) -> float:
+        return self["flume.length"] if self.type == "flume" else self["tank.length"]
+
+    @property
+    def wall_height(self) -> float:
+        return self["flume.height"] if self.type == "flume" else self["tank.height"]
+
+    @property
+    def still_depth(self) -> float:
+        """Still-water depth (m); for a dam break the column height."""
+        if self.type == "flume":
+            return self["flume.depth"]
+        if self.type == "tank":
+            return self["tank.depth"]
+        return self["dam.height"]
+
+    def replace(self, **overrides: Any) -> Scene:
+        """A new validated scene with dotted-key overrides (use ``__`` for ``.`` in names)."""
+        flat = {k.replace("__", "."): v for k, v in overrides.items()}
+        return resolve({**self.values, **flat}, strict_derived=False)
+
+    def to_toml(self, units: bool = False) -> str:
+        return to_toml(self.values, units=units)
+
+
+def _check_geometry(v: dict[str, Any]) -> None:
+    t = v["type"]
+    l0 = v["particles.spacing"]
+    layers = v["particles.wall_layers"] + v["particles.dummy_layers"]
+    need = math.ceil(max(v["physics.re_n"], v["physics.re_lap"]) - 1e-9)
+    if layers < need:
+        raise SceneError(
+            f"particles.wall_layers + particles.dummy_layers: {layers} layers is fewer than the "
+            f"{need} required by the largest radius {max(v['physics.re_n'], v['physics.re_lap'])}"
+            " l0")
+    if v["particles.wall_layers"] < math.ceil(v["physics.re_n"] - 1e-9) - 1:
+        raise SceneError(f"particles.wall_layers: {v['particles.wall_layers']} is fewer than the "
+                         f"{math.ceil(v['physics.re_n']) - 1} needed by re_n")
+    if t == "flume":
+        length, height, depth = v["flume.length"], v["flume.height"], v["flume.depth"]
+    else:
+        length, height = v["tank.length"], v["tank.height"]
+        depth = v["tank.depth"] if t == "tank" else v["dam.height"]
+    for name, size in (("length", length), ("depth" if t != "dam_break" else "height", depth)):
+        if size < 4 * l0:
+            raise SceneError(f"{'flume' if t == 'flume' else 'tank'}.{name}: {size!r} m is under "
+                             f"4 particle spacings ({4 * l0:g} m)")
+    if t == "tank" and depth > height:
+        raise SceneError(f"tank.depth: {depth!r} m is above tank.height = {height!r} m")
+    if t == "dam_break":
+        if v["dam.width"] > length:
+            raise SceneError(f"dam.width: {v['dam.width']!r} m is wider than tank.length = "
+                             f"{length!r} m")
+        if v["dam.height"] > height:
+            raise SceneError(f"dam.height: {v['dam.height']!r} m is above tank.height = "
+                             f"{height!r} m")
+        if v["dam.width"] < 4 * l0:
+            raise SceneError(f"dam.width: {v['dam.width']!r} m is under 4 particle spacings")
+    for x in v["gauges.x"]:
+        if not 0.0 < x < length:
+            raise SceneError(f"gauges.x: {x!r} m is outside the water (0, {length!r}) m")
+    for p in v["probes.points"]:
+        if not (-l0 <= p[0] <= length + l0 and -l0 <= p[1] <= height):
+            raise SceneError(f"probes.points: {p!r} is outside the tank [0, {length}] x "
+                             f"[0, {height}] m")
+    if v["output.frame_interval"] > 0 and v["output.frame_interval"] < v["time.dt"]:
+        raise SceneError(f"output.frame_interval: {v['output.frame_interval']!r} s is shorter "
+                         f"than time.dt = {v['time.dt']!r} s (0 disables frames)")
+    if v["gauges.interval"] < v["time.dt"]:
+        raise SceneError(f"gauges.interval: {v['gauges.interval']!r} s is shorter than time.dt = "
+                         f"{v['time.dt']!r} s")
+    # Time-step limits (explicit parts): sound CFL on the PPE's compressible part is implicit,
+    # but the predictor's advection and gravity wave speed must stay well under l0 per step.
+    g = v["physics.g"]
+    u_ref = math.sqrt(2.0 * g * max(depth, l0))  # free-fall / shallow-water speed bound
+    dt_max = 0.2 * l0 / u_ref
+    if v["time.dt"] > dt_max:
+        raise SceneError(f"time.dt: {v['time.dt']!r} s is above the stability limit "
+                         f"0.2 l0/sqrt(2 g h) = {dt_max:.3g} s for this spacing and depth")
+    if t == "flume":
+        if height < depth + 2 * v["wave.height"]:
+            raise SceneError(f"flume.height: {height!r} m is below depth + 2 H = "
+                             f"{depth + 2 * v['wave.height']:.3g} m (waves would overtop)")
+        absorber_len = v["absorber.length"]
+        if absorber_len >= length - 1.0 * depth:
+            raise SceneError(f"absorber.length: {absorber_len!r} m leaves less than one depth of "
+                             f"flume before it (flume.length = {length!r} m)")
+        if v["absorber.kind"] != "none":
+            for x in v["gauges.x"]:
+                if x > length - absorber_len:
+                    raise SceneError(f"gauges.x: {x!r} m lies inside the absorber "
+                                     f"(x > {length - absorber_len:g} m)")
+
+
+def resolve(values: Mapping[str, Any], strict_derived: bool = True) -> Scene:
+    """Fill defaults, coerce, validate and derive; return a :class:`Scene`."""
+    raw = dict(values)
+    if "type" in raw:
+        raw["type"] = _coerce(SCHEMA["type"], raw["type"])
+    scene_type = raw.get("type", "tank")
+    for name in raw:
+        if name not in SCHEMA or scene_type not in SCHEMA[name].types:
+            raise _unknown(name, scene_type)
+    out: dict[str, Any] = {}
+    for name, key in SCHEMA.items():
+        if scene_type not in key.types:
+            continue
+        out[name] = _coerce(key, raw[name]) if name in raw else (
+            list(key.default) if isinstance(key.default, list) else key.default)
+    if scene_type == "flume":
+        from jaxmps import wavetheory  # numpy only
+
+        case = wavetheory.describe(out["wave.height"], out["wave.period"], out["flume.depth"],
+                                   g=out["physics.g"])
+        try:
+            wavetheory.check_breaking(case)
+        except ValueError as err:
+            raise SceneError(f"wave.height: {out['wave.height']!r} m: {err}") from None
+        if out["absorber.length"] == 0.0 and out["absorber.kind"] != "none":
+            out["absorber.length"] = round(float(case.L), 3)
+    _check_geometry(out)
+    return Scene(out)
+
+
+def builtin_scenes() -> dict[str, str]:
+    """Names of the built-in scenes mapped to their one-line descriptions."""
+    out = {}
+    for entry in sorted(resources.files("jaxmps.scenes").iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            first = entry.read_text().splitlines()[0].lstrip("# ").strip()
+            out[entry.name[:-5]] = first
+    return out
+
+
+def _read_source(name_or_path: str | Path) -> dict[str, Any]:
+    text: str
+    s = str(name_or_path)
+    if s in builtin_scenes():
+        text = resources.files("jaxmps.scenes").joinpath(f"{s}.toml").read_text()
+    else:
+        p = Path(s)
+        if not p.is_file():
+            names = ", ".join(builtin_scenes())
+            raise SceneError(f"scene: {s!r} is neither a built-in scene ({names}) nor a file")
+        text = p.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(f"scene {s!r}: invalid TOML: {err}") from None
+    return _flatten(data)
+
+
+def load_scene(name_or_path: str | Path = "default",
+               overrides: Mapping[str, Any] | None = None) -> Scene:
+    """Load a built-in scene by name or a TOML file, apply dotted-key overrides, validate.
+
+    Raises :class:`SceneError` (a ``ValueError``) naming the key, value and what is allowed.
+    """
+    values = _read_source(name_or_path)
+    for k, v in (overrides or {}).items():
+        values[k] = v
+    return resolve(values)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return str(v)
+
+
+def to_toml(values: Mapping[str, Any], units: bool = False) -> str:
+    """Write flat dotted values as TOML text (tables by first component)."""
+    top = [k for k in values if "." not in k]
+    lines = [f"{k} = {_toml_value(values[k])}" for k in top]
+    sections: dict[str, list[str]] = {}
+    for k, v in values.items():
+        if "." in k:
+            sec, name = k.split(".", 1)
+            line = f"{name} = {_toml_value(v)}"
+            if units and k in SCHEMA:
+                key = SCHEMA[k]
+                line += f"  # [{key.unit}] {key.doc}"
+            sections.setdefault(sec, []).append(line)
+    for sec, body in sections.items():
+        lines += ["", f"[{sec}]", *body]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,74 @@
+"""State and Params: the two pytrees that flow through a step.
+
+``State`` holds what changes every step; ``Params`` holds the few traced numbers that can be
+differentiated or batched. Both are frozen dataclasses registered as pytrees. Units SI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import jax
+from jax import Array
+
+__all__ = ["State", "Params", "Diagnostics"]
+
+
+def _register(cls):
+    names = [f.name for f in fields(cls)]
+    jax.tree_util.register_dataclass(cls, data_fields=names, meta_fields=[])
+    return cls
+
+
+@_register
+@dataclass(frozen=True)
+class State:
+    """One time level k.
+
+    position (N, 2) m; velocity (N, 2) m/s; pressure (N,) Pa; n_k, n_km1 (N,) number densities
+    at levels k and k-1 (radius re_n); time () s; step () int32.
+    """
+
+    position: Array
+    velocity: Array
+    pressure: Array
+    n_k: Array
+    n_km1: Array
+    time: Array
+    step: Array
+
+    def replace(self, **kw) -> State:
+        return State(**{f.name: kw.get(f.name, getattr(self, f.name)) for f in fields(self)})
+
+
+@_register
+@dataclass(frozen=True)
+class Params:
+    """Traced parameters: ``delta`` (artificial viscosity, -) and ``stroke_gain`` (-).
+
+    ``stroke_gain`` multiplies the theoretical first-harmonic paddle stroke (the second
+    harmonic scales with its square, as Madsen's term scales with H^2); it is unused in scenes
+    without a wavemaker.
+    """
+
+    delta: Array
+    stroke_gain: Array
+
+    def replace(self, **kw) -> Params:
+        return Params(**{f.name: kw.get(f.name, getattr(self, f.name)) for f in fields(self)})
+
+
+@_register
+@dataclass(frozen=True)
+class Diagnostics:
+    """Per-step diagnostics: CG iterations and relative residual, surface count, rebuilt flag,
+    max fluid speed (m/s), min fluid pair distance (m), count of bad (non-finite or escaped)
+    particles."""
+
+    cg_iterations: Array
+    cg_residual: Array
+    n_surface: Array
+    rebuilt: Array
+    max_speed: Array
+    min_distance: Array
+    n_bad: Array

@@ -1,0 +1,315 @@
+"""Step: one MPS time step built from a scene (REFERENCE section 3).
+
+Owns the order of operations of a step and the static model a scene compiles to; must not do
+I/O. ``make_model(scene)`` captures every static choice (kinds, radii, constants, components) in
+closures, so a scene without a wavemaker, an absorber or gauges never traces them.
+
+Order of one step k -> k+1 (time t -> t + dt):
+ 1. neighbour-list update (rebuild when the skin criterion says so);
+ 2. predictor for fluid particles: u* = u + dt (nu lap u + g + a_AV), r* = r + dt u*;
+    paddle particles take their prescribed position and velocity at t + dt;
+ 3. optional collision guard on close approaching fluid pairs;
+ 4. n* at r*, free-surface flags (n* < beta n0 and neighbour count < count_ratio N0);
+ 5. PPE (Kondo-Koshizuka source) by warm-started Jacobi CG; optional clamp of P < 0;
+ 6. corrected gradient with the neighbourhood minimum P^ at r*; u, r corrected;
+ 7. absorber on fluid velocities; n^{k+1} at r^{k+1} for the next source.
+Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the bed (m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+from jaxmps import gauges as gauges_mod
+from jaxmps import operators as ops
+from jaxmps.absorber import make_absorber
+from jaxmps.geometry import Kind, Particles, build
+from jaxmps.kernel import lattice_constants
+from jaxmps.neighbors import NeighborPlan, make_plan
+from jaxmps.pressure import cg_solve, make_operator, source
+from jaxmps.scene import Scene
+from jaxmps.state import Diagnostics, Params, State
+from jaxmps.wavemaker import Paddle, make_paddle
+
+__all__ = ["Model", "make_model", "default_params"]
+
+
+def default_params(scene: Scene, dtype: Any | None = None) -> Params:
+    """Params at the scene's defaults: delta = physics.delta, stroke_gain = 1."""
+    dtype = dtype or _dtype(scene)
+    return Params(delta=jnp.asarray(scene["physics.delta"], dtype),
+                  stroke_gain=jnp.asarray(1.0, dtype))
+
+
+def _dtype(scene: Scene):
+    if scene["solver.dtype"] == "float64":
+        jax.config.update("jax_enable_x64", True)
+        return jnp.float64
+    return jnp.float32
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Everything static about a scene's simulation, and its pure step function."""
+
+    scene: Scene
+    particles: Particles
+    plan: NeighborPlan
+    dtype: Any
+    dt: float
+    sample_every: int
+    n0_n: float
+    n0_lap: float
+    count0: int
+    lap_coef_n: float  # 2d/(lambda0 n0) for re_n, 1/m^2
+    lap_coef_lap: float  # 2d/(lambda0 n0) for re_lap, 1/m^2
+    paddle: Paddle | None
+
+    # -- static arrays ------------------------------------------------------------------------
+    @property
+    def kind(self) -> np.ndarray:
+        return self.particles.kind
+
+    @property
+    def n(self) -> int:
+        return self.particles.n
+
+    def _mask(self, *kinds: Kind) -> np.ndarray:
+        return np.isin(self.kind, [int(k) for k in kinds])
+
+    @property
+    def fluid_np(self) -> np.ndarray:
+        return self._mask(Kind.FLUID)
+
+    @property
+    def pressure_np(self) -> np.ndarray:
+        return self._mask(Kind.FLUID, Kind.WALL, Kind.MOVING_WALL)
+
+    @property
+    def moving_idx(self) -> np.ndarray:
+        return np.nonzero(self._mask(Kind.MOVING_WALL, Kind.MOVING_DUMMY))[0]
+
+    # -- set-up -------------------------------------------------------------------------------
+    def initial_state(self, params: Params) -> State:
+        """Particles at rest on the lattice with a hydrostatic initial pressure (Pa)."""
+        p0 = self.particles.position
+        fluid = self.fluid_np
+        rho, g = self.scene["physics.rho"], self.scene["physics.g"]
+        pressure = np.zeros(self.n)
+        # Hydrostatic guess per column: rho g (top of the fluid column - z).
+        l0 = self.particles.l0
+        col = np.floor(p0[:, 0] / l0).astype(np.int64)
+        top = {}
+        for c, z in zip(col[fluid], p0[fluid, 1], strict=True):
+            top[c] = max(top.get(c, -np.inf), z)
+        zs = np.array([top.get(c, -np.inf) for c in col])
+        ok = fluid & np.isfinite(zs)
+        pressure[ok] = rho * g * (zs[ok] - p0[ok, 1])
+        position = jnp.asarray(p0, self.dtype)
+        velocity = jnp.zeros_like(position)
+        if self.paddle is not None:
+            mi = self.moving_idx
+            pos_m, vel_m = self.paddle.place(position[mi], jnp.asarray(0.0, self.dtype),
+                                             params.stroke_gain)
+            position = position.at[mi].set(pos_m)
+            velocity = velocity.at[mi].set(vel_m)
+        nbrs = self.plan.allocate(position)
+        geom = ops.pair_geometry(position, nbrs.idx)
+        n = ops.number_density(ops.weight(geom, self.re_n))
+        state = State(position=position, velocity=velocity,
+                      pressure=jnp.asarray(pressure, self.dtype), n_k=n, n_km1=n,
+                      time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32))
+        return state
+
+    @property
+    def re_n(self) -> float:
+        return self.scene["physics.re_n"] * self.particles.l0
+
+    @property
+    def re_lap(self) -> float:
+        return self.scene["physics.re_lap"] * self.particles.l0
+
+    # -- the step -----------------------------------------------------------------------------
+    def make_step(self):
+        """Return step(state, params, nbrs) -> (state, nbrs, Diagnostics); pure and jittable."""
+        sc = self.scene
+        dt = self.dt
+        l0 = self.particles.l0
+        rho, g, nu, c = sc["physics.rho"], sc["physics.g"], sc["physics.nu"], sc["physics.c"]
+        re_n, re_lap = self.re_n, self.re_lap
+        scale = 1e-3 / dt if sc["physics.source_scaling"] == "dimensionless" else 1.0
+        b_coef = sc["physics.B"] * scale
+        gamma_coef = sc["physics.Gamma"] * scale * scale
+        alpha_dt2 = 1.0 / (rho * c * c * dt * dt)
+        beta, count_ratio = sc["physics.beta"], sc["physics.count_ratio"]
+        fluid = jnp.asarray(self.fluid_np)
+        has_p = jnp.asarray(self.pressure_np)
+        moving = self.moving_idx
+        paddle = self.paddle
+        base = jnp.asarray(self.particles.position[moving], self.dtype) if paddle else None
+        gvec = jnp.asarray([0.0, -g], self.dtype)
+        x_min, z_min, x_max, z_max = self.particles.bounds
+        absorb = None
+        if sc.has_absorber:
+            absorb = make_absorber(sc["absorber.kind"], self.particles.length,
+                                   sc["absorber.length"], sc["absorber.strength"], dt)
+        use_av = True  # delta is traced; a zero delta simply adds nothing
+        collision = sc["physics.collision"]
+        coll_d = sc["physics.collision_distance"] * l0
+        coll_e = sc["physics.restitution"]
+        tol, maxiter = sc["solver.cg_tol"], sc["solver.cg_maxiter"]
+        clamp = sc["physics.clamp_negative"]
+        correct, det_min = sc["physics.gradient_correction"], sc["physics.det_min"]
+        av_only = sc["physics.av_approaching_only"]
+        n0_n, count0 = self.n0_n, self.count0
+        plan = self.plan
+
+        def step(state: State, params: Params, nbrs):
+            pos, vel = state.position, state.velocity
+            speed = jnp.sqrt(jnp.sum(vel * vel, axis=1))
+            vmax = jax.lax.stop_gradient(jnp.max(jnp.where(fluid, speed, 0.0)))
+            nbrs, rebuilt = plan.update(pos, nbrs, vmax + g * dt, dt)
+            idx = nbrs.idx
+            has_p_j = ops.gather(has_p, idx, fill=False)
+            fluid_j = ops.gather(fluid, idx, fill=False)
+
+            # 2. predictor
+            geom = ops.pair_geometry(pos, idx)
+            acc = jnp.broadcast_to(gvec, vel.shape)
+            if nu > 0:
+                acc = acc + nu * ops.laplacian(vel, idx, ops.weight(geom, re_lap),
+                                               self.lap_coef_lap)
+            if use_av:
+                w_av = ops.weight(geom, re_n) > 0
+                acc = acc + ops.artificial_viscosity(vel, idx, geom, w_av & has_p_j, re_n, c,
+                                                     n0_n, params.delta, av_only)
+            u_star = jnp.where(fluid[:, None], vel + dt * acc, vel)
+            t1 = state.time + dt
+            if paddle is not None:
+                pos_m, vel_m = paddle.place(base, t1, params.stroke_gain)
+                u_star = u_star.at[moving].set(vel_m)
+            r_star = jnp.where(fluid[:, None], pos + dt * u_star, pos)
+            if paddle is not None:
+                r_star = r_star.at[moving].set(pos_m)
+
+            # 3. collision guard
+            if collision:
+                g_c = ops.pair_geometry(r_star, idx)
+                e = g_c.rij / g_c.r[..., None]
+                uij = ops.gather(u_star, idx) - u_star[:, None, :]
+                vn = jnp.sum(uij * e, axis=-1)
+                hit = g_c.valid & (g_c.r < coll_d) & (vn < 0) & has_p_j & fluid[:, None]
+                du = jnp.where(hit, 0.5 * (1.0 + coll_e) * vn, 0.0)
+                du_i = jnp.einsum("nk,nka->na", du, e)
+                u_new_c = jnp.where(fluid[:, None], u_star + du_i, u_star)
+                r_star = jnp.where(fluid[:, None], r_star + dt * (u_new_c - u_star), r_star)
+                u_star = u_new_c
+
+            # 4. number density and free surface at r*
+            geom_s = ops.pair_geometry(r_star, idx)
+            w_n = ops.weight(geom_s, re_n)
+            n_star = ops.number_density(w_n)
+            surface = n_star < beta * n0_n
+            if count_ratio > 0:
+                count = jnp.sum(w_n > 0, axis=1)
+                surface = surface & (count < count_ratio * count0)
+            surface = surface & has_p
+            active = has_p & ~surface
+
+            # 5. PPE
+            rhs = source(n_star, state.n_k, state.n_km1, n0_n, dt, b_coef, gamma_coef)
+            rhs = jnp.where(active, rhs, 0.0)
+            w_lap = ops.weight(geom_s, re_lap)
+            op = make_operator(idx, w_lap, has_p_j, active, self.lap_coef_lap, rho, alpha_dt2)
+            p, info = cg_solve(op, rhs, state.pressure, tol=tol, maxiter=maxiter)
+            p = jnp.where(active, p, 0.0)
+            if clamp:
+                p = jnp.maximum(p, 0.0)
+
+            # 6. gradient and correction
+            w_g = jnp.where(has_p_j, w_n, 0.0)
+            p_hat = ops.neighbourhood_min(p, idx, w_g)
+            grad = ops.gradient(p, p_hat, idx, geom_s, w_g, n0_n, correct, det_min)
+            u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
+            r_new = jnp.where(fluid[:, None], r_star + dt * (u_new - u_star), r_star)
+
+            # 7. absorber, density for the next step, diagnostics
+            if absorb is not None:
+                u_new = absorb(r_new, u_new, fluid)
+            geom_new = ops.pair_geometry(r_new, idx)
+            n_new = ops.number_density(ops.weight(geom_new, re_n))
+            new = State(position=r_new, velocity=u_new, pressure=p, n_k=n_new,
+                        n_km1=state.n_k, time=t1, step=state.step + 1)
+            ff = geom_new.valid & fluid[:, None] & fluid_j & (geom_new.r < re_n)
+            min_d = jnp.min(jnp.where(ff, geom_new.r, jnp.inf))
+            x, z = r_new[:, 0], r_new[:, 1]
+            bad = ~(jnp.isfinite(x) & jnp.isfinite(z) & jnp.isfinite(u_new).all(axis=1)
+                    & (x > x_min) & (x < x_max) & (z > z_min) & (z < z_max))
+            diag = Diagnostics(
+                cg_iterations=info.iterations,
+                cg_residual=info.residual,
+                n_surface=jnp.sum(surface & fluid),
+                rebuilt=rebuilt,
+                max_speed=jnp.max(jnp.where(fluid, jnp.sqrt(jnp.sum(u_new**2, axis=1)), 0.0)),
+                min_distance=min_d,
+                n_bad=jnp.sum(bad),
+            )
+            return new, nbrs, diag
+
+        return step
+
+    def make_sample(self):
+        """Return sample(state) -> dict of raw gauge readings (G,) m and probe pressures (P,)."""
+        sc = self.scene
+        fluid = jnp.asarray(self.fluid_np)
+        has_p = jnp.asarray(self.pressure_np)
+        l0 = self.particles.l0
+        xg = jnp.asarray(sc["gauges.x"], self.dtype) if sc.has_gauges else None
+        pts = jnp.asarray(sc["probes.points"], self.dtype) if sc.has_probes else None
+        width = sc["gauges.width"] * l0
+        re_n = self.re_n
+
+        def sample(state: State) -> dict[str, Array]:
+            out: dict[str, Array] = {}
+            if xg is not None:
+                out["gauges"] = gauges_mod.column_mass(state.position, fluid, xg, l0, width)
+            if pts is not None:
+                out["probes"] = gauges_mod.probe_pressure(state.position, state.pressure, has_p,
+                                                          pts, re_n)
+            return out
+
+        return sample
+
+
+def make_model(scene: Scene) -> Model:
+    """Compile-time model of a scene: particles, constants, neighbour plan, components."""
+    dtype = _dtype(scene)
+    paddle = make_paddle(scene) if scene.has_wavemaker else None
+    travel = paddle.max_travel if paddle is not None else 0.0
+    particles = build(scene, paddle_travel=travel)
+    l0 = particles.l0
+    kn = lattice_constants(scene["physics.re_n"])
+    kl = lattice_constants(scene["physics.re_lap"])
+    cutoff = max(scene["physics.re_n"], scene["physics.re_lap"]) * l0
+    centre = particles.kind != Kind.DUMMY
+    centre &= particles.kind != Kind.MOVING_DUMMY
+    bounds = particles.bounds
+    if paddle is not None:
+        x_min, z_min, x_max, z_max = bounds
+        bounds = (x_min - travel, z_min, x_max, z_max)
+    plan = make_plan(cutoff, scene["solver.skin"] * l0, bounds, centre,
+                     scene["solver.capacity_multiplier"])
+    particles = Particles(position=particles.position, kind=particles.kind, l0=l0,
+                          length=particles.length, bounds=bounds)
+    dt = scene["time.dt"]
+    sample_every = max(1, int(round(scene["gauges.interval"] / dt)))
+    return Model(scene=scene, particles=particles, plan=plan, dtype=dtype, dt=dt,
+                 sample_every=sample_every, n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
+                 lap_coef_n=kn.lap_coef / l0**2, lap_coef_lap=kl.lap_coef / l0**2,
+                 paddle=paddle)
