@@ -80,7 +80,7 @@ SCHEMA: dict[str, Key] = {
         _k("physics.rho", float, 1000.0, "kg/m^3", "fluid density", 1.0, 1e5),
         _k("physics.g", float, 9.807, "m/s^2", "gravity (acts along -z)", 0.0, 100.0),
         _k("physics.nu", float, 1e-6, "m^2/s", "kinematic viscosity", 0.0, 1.0),
-        _k("physics.c", float, 25.0, "m/s",
+        _k("physics.c", float, 100.0, "m/s",
            "numerical sound speed (alpha = 1/(rho c^2)); sets compressibility and CG cost",
            0.1, 1e4),
         _k("physics.delta", float, 0.01, "-",

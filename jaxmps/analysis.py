@@ -1,0 +1,62 @@
+"""Analysis: scores of flume gauges against wave theory (numpy, outside jit).
+
+Owns the choice of the comparison window and the per-gauge figures the command line, the
+experiments and the notebooks print. x from the paddle's mean face (m), time in s.
+
+Window at gauge x: from t_ramp + x/c_g + 2 T (the ramp, the front and two periods have passed)
+to the end of the record.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jaxmps import metrics, wavetheory
+from jaxmps.scene import Scene
+
+__all__ = ["wave_case", "theory_elevation", "window", "score_gauges"]
+
+
+def wave_case(scene: Scene) -> wavetheory.WaveCase:
+    return wavetheory.describe(scene["wave.height"], scene["wave.period"], scene["flume.depth"],
+                               g=scene["physics.g"])
+
+
+def theory_elevation(scene: Scene, x: float, t: np.ndarray) -> np.ndarray:
+    """Target elevation (m) at x: second-order Stokes (order 2) or linear (order 1)."""
+    return wavetheory.stokes2_elevation(x, t, wave_case(scene), order=scene["wave.order"])
+
+
+def window(scene: Scene, x: float, t_end: float) -> tuple[float, float]:
+    case = wave_case(scene)
+    t0 = scene["wave.ramp_periods"] * case.period + x / case.cg + 2.0 * case.period
+    return float(t0), float(t_end)
+
+
+def score_gauges(scene: Scene, t: np.ndarray, eta: np.ndarray) -> list[dict]:
+    """Per gauge: x, window, R, RMSE (m), height (m), height_error (relative to wave.height),
+    and the same R/RMSE after fitting the phase (the phase lag in s is reported)."""
+    out = []
+    case = wave_case(scene)
+    for g, x in enumerate(scene["gauges.x"]):
+        t0, t1 = window(scene, x, float(t[-1]))
+        mask = metrics.window_mask(t, t0, t1)
+        if mask.sum() < 4 or t1 - t0 < case.period:
+            out.append({"x": x, "window": [t0, t1], "R": None, "RMSE": None, "height": None,
+                        "height_error": None, "note": "record too short for the window"})
+            continue
+        ref = theory_elevation(scene, x, t)
+        s = metrics.gauge_scores(t, eta[:, g], ref, (t0, t1))
+        # Phase-fitted comparison: best shift of the theory within one period.
+        shifts = np.linspace(-0.5, 0.5, 201) * case.period
+        best = max(shifts, key=lambda d: metrics.pearson_r(
+            eta[mask, g], theory_elevation(scene, x, t[mask] - d)))
+        ref_fit = theory_elevation(scene, x, t - best)
+        out.append({
+            "x": x, "window": [t0, t1], "R": s["R"], "RMSE": s["RMSE"], "height": s["height"],
+            "height_error": (s["height"] - scene["wave.height"]) / scene["wave.height"],
+            "R_phase_fitted": metrics.pearson_r(eta[mask, g], ref_fit[mask]),
+            "RMSE_phase_fitted": metrics.rmse(eta[mask, g], ref_fit[mask]),
+            "phase_lag_s": float(best),
+        })
+    return out
