@@ -73,9 +73,13 @@ def _run(args) -> int:
               file=sys.stderr)
         return 2
 
+    import jax
     import numpy as np
 
     from jaxmps.simulate import SimulationError, simulate
+
+    if scene["solver.dtype"] == "float64":
+        jax.config.update("jax_enable_x64", True)
 
     try:
         result = simulate(scene, out=out, progress=None if args.quiet else _progress)

@@ -11,11 +11,11 @@ free surface):
 with L = 2d/(lambda0 n0) (1/m^2), P the pressure particles (fluid and walls; dummies excluded),
 alpha = 1/(rho c^2). Free-surface particles are Dirichlet (P = 0) and every inactive row is the
 identity with a zero right-hand side, so A is symmetric positive definite on the whole vector:
-CG applies, and ``lax.custom_linear_solve(symmetric=True)`` gives the implicit adjoint (one more
-CG solve) for reverse-mode gradients. alpha > 0 keeps a droplet that touches no Dirichlet particle
-definite. The adjoint solve runs on the transpose that JAX derives from the matvec, so a
-gradient never silently assumes a symmetry the operator lacks. The right-hand side is normalised before each solve (both forward and adjoint), which
-keeps float32 inner products away from underflow (jax issue 40254).
+CG applies. ``lax.custom_linear_solve`` gives the implicit adjoint (one more CG solve) for
+reverse-mode gradients; the adjoint solve runs on the transpose that JAX derives from the matvec,
+so a gradient never silently assumes a symmetry the operator lacks. alpha > 0 keeps a droplet
+that touches no Dirichlet particle definite. The right-hand side is normalised before each solve
+(forward and adjoint), which keeps float32 inner products away from underflow (jax issue 40254).
 """
 
 from __future__ import annotations

@@ -374,17 +374,31 @@ def _check_geometry(v: dict[str, Any]) -> None:
     if v["output.frame_interval"] > 0 and v["output.frame_interval"] < v["time.dt"]:
         raise SceneError(f"output.frame_interval: {v['output.frame_interval']!r} s is shorter "
                          f"than time.dt = {v['time.dt']!r} s (0 disables frames)")
+    fi, gi = v["output.frame_interval"], v["gauges.interval"]
+    if (v["gauges.x"] or v["probes.points"]) and fi > 0 and abs(fi / gi - round(fi / gi)) > 1e-6:
+        raise SceneError(f"output.frame_interval: {fi!r} s is not a whole multiple of "
+                         f"gauges.interval = {gi!r} s")
     if v["gauges.interval"] < v["time.dt"]:
         raise SceneError(f"gauges.interval: {v['gauges.interval']!r} s is shorter than time.dt = "
                          f"{v['time.dt']!r} s")
-    # Time-step limits (explicit parts): sound CFL on the PPE's compressible part is implicit,
-    # but the predictor's advection and gravity wave speed must stay well under l0 per step.
+    # Time-step limit of the explicit parts (advection, gravity): 0.2 l0 per step at the
+    # scene's velocity scale: free fall of the column (dam break), twice the surface orbital
+    # plus paddle velocity (flume), the gravity scale sqrt(g l0) (still tank).
     g = v["physics.g"]
-    u_ref = math.sqrt(2.0 * g * max(depth, l0))  # free-fall / shallow-water speed bound
+    if t == "dam_break":
+        u_ref, what = math.sqrt(2.0 * g * depth), "sqrt(2 g dam.height)"
+    elif t == "flume":
+        from jaxmps import wavetheory
+
+        case = wavetheory.describe(v["wave.height"], v["wave.period"], depth, g=g)
+        paddle = 0.5 * case.stroke_piston * case.omega
+        u_ref, what = 2.0 * (case.surface_orbital_velocity + paddle), "2 (u_orbital + u_paddle)"
+    else:
+        u_ref, what = math.sqrt(g * l0), "sqrt(g l0)"
     dt_max = 0.2 * l0 / u_ref
     if v["time.dt"] > dt_max:
         raise SceneError(f"time.dt: {v['time.dt']!r} s is above the stability limit "
-                         f"0.2 l0/sqrt(2 g h) = {dt_max:.3g} s for this spacing and depth")
+                         f"0.2 l0 / {what} = {dt_max:.3g} s for this scene")
     if t == "flume":
         if height < depth + 2 * v["wave.height"]:
             raise SceneError(f"flume.height: {height!r} m is below depth + 2 H = "

@@ -56,14 +56,14 @@ class RunResult:
     frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
 
 
-def _chunk(step, sample, sample_every: int, state: State, params: Params, nbrs, n_samples: int):
+def _chunk(step, sample, state: State, params: Params, nbrs, n_samples: int, inner_steps: int):
     def inner(carry, _):
         s, nb = carry
         s, nb, d = step(s, params, nb)
         return (s, nb), d
 
     def outer(carry, _):
-        carry, diags = jax.lax.scan(inner, carry, None, length=sample_every)
+        carry, diags = jax.lax.scan(inner, carry, None, length=inner_steps)
         return carry, (sample(carry[0]), diags)
 
     (state, nbrs), (samples, diags) = jax.lax.scan(outer, (state, nbrs), None, length=n_samples)
@@ -77,12 +77,12 @@ class Runner:
         self.model = scene if isinstance(scene, Model) else make_model(scene)
         self.scene = self.model.scene
         m = self.model
-        self._chunk = jax.jit(partial(_chunk, m.make_step(), m.make_sample(), m.sample_every),
-                              static_argnames=("n_samples",))
+        self._chunk = jax.jit(partial(_chunk, m.make_step(), m.make_sample()),
+                              static_argnames=("n_samples", "inner_steps"))
         self._sample = jax.jit(m.make_sample())
 
-    def _run_chunk(self, state, params, nbrs, n_samples):
-        return self._chunk(state, params, nbrs, n_samples=n_samples)
+    def _run_chunk(self, state, params, nbrs, n_samples, inner_steps):
+        return self._chunk(state, params, nbrs, n_samples=n_samples, inner_steps=inner_steps)
 
     def run(
         self,
@@ -110,7 +110,9 @@ class Runner:
         se = m.sample_every
         duration = sc["time.duration"] if duration is None else duration
         t_start = float(state.time)
-        n_samples_total = max(1, int(round((duration - t_start) / (se * dt))))
+        total_steps = max(1, int(round((duration - t_start) / dt)))
+        # Whole gauge samples in chunks, then the remaining steps as one short sample.
+        n_samples_total, remainder = divmod(total_steps, se)
         fi = sc["output.frame_interval"]
         frames_on = fi > 0 and (writer is not None or keep_frames)
         if frames_on:
@@ -148,12 +150,15 @@ class Runner:
         t0 = time.perf_counter()
         done = 0
         reallocations = 0
-        while done < n_samples_total:
-            ns = min(chunk_samples, n_samples_total - done)
+        while done < n_samples_total or remainder:
+            if done < n_samples_total:
+                ns, inner = min(chunk_samples, n_samples_total - done), se
+            else:
+                ns, inner, remainder = 1, remainder, 0
             start_state, start_nbrs = state, nbrs
             for attempt in range(max_retries + 1):
                 new_state, new_nbrs, samples, d = self._run_chunk(start_state, params,
-                                                                  start_nbrs, ns)
+                                                                  start_nbrs, ns, inner)
                 if not bool(new_nbrs.did_buffer_overflow):
                     break
                 if attempt == max_retries:
@@ -177,7 +182,7 @@ class Runner:
                     "non-finite or outside the domain")
             for k, v in d.items():
                 diags.setdefault(k, []).append(v)
-            t_s = float(start_state.time) + dt * se * np.arange(1, ns + 1)
+            t_s = (int(start_state.step) + inner * np.arange(1, ns + 1)) * dt
             if "gauges" in samples:
                 eta = np.asarray(samples["gauges"]) - raw0["gauges"][None]
                 g_t.append(t_s)
@@ -199,7 +204,7 @@ class Runner:
             if progress is not None:
                 progress({"time": float(state.time), "duration": duration,
                           "steps": int(state.step), "wall": wall,
-                          "fraction": done / n_samples_total,
+                          "fraction": min(1.0, done * se / total_steps),
                           "cg_iterations": float(d["cg_iterations"].mean())})
         wall = time.perf_counter() - t0
         diag = {k: np.concatenate(v) if v else np.zeros(0) for k, v in diags.items()}

@@ -35,6 +35,7 @@ from jaxmps.neighbors import NeighborPlan, make_plan
 from jaxmps.pressure import cg_solve, make_operator, source
 from jaxmps.scene import Scene
 from jaxmps.state import Diagnostics, Params, State
+from jaxmps.surface import free_surface
 from jaxmps.wavemaker import Paddle, make_paddle
 
 __all__ = ["Model", "make_model", "default_params"]
@@ -49,7 +50,11 @@ def default_params(scene: Scene, dtype: Any | None = None) -> Params:
 
 def _dtype(scene: Scene):
     if scene["solver.dtype"] == "float64":
-        jax.config.update("jax_enable_x64", True)
+        if not jax.config.jax_enable_x64:
+            raise ValueError(
+                "solver.dtype: 'float64' needs 64-bit JAX: call "
+                "jax.config.update('jax_enable_x64', True) first or work inside "
+                "`with jax.enable_x64(True):` (the command line does this itself)")
         return jnp.float64
     return jnp.float32
 
@@ -190,7 +195,9 @@ class Model:
                 acc = acc + ops.artificial_viscosity(vel, idx, geom, w_av & has_p_j, re_n, c,
                                                      n0_n, params.delta, av_only)
             u_star = jnp.where(fluid[:, None], vel + dt * acc, vel)
-            t1 = state.time + dt
+            # Time from the integer step count: a float32 running sum would drift (~1e-6 s
+            # per step, a visible phase error after 10^4 steps).
+            t1 = (state.step + 1).astype(state.time.dtype) * dt
             if paddle is not None:
                 pos_m, vel_m = paddle.place(base, t1, params.stroke_gain)
                 u_star = u_star.at[moving].set(vel_m)
@@ -214,12 +221,7 @@ class Model:
             # 4. number density and free surface at r*
             geom_s = ops.pair_geometry(r_star, idx)
             w_n = ops.weight(geom_s, re_n)
-            n_star = ops.number_density(w_n)
-            surface = n_star < beta * n0_n
-            if count_ratio > 0:
-                count = jnp.sum(w_n > 0, axis=1)
-                surface = surface & (count < count_ratio * count0)
-            surface = surface & has_p
+            surface, n_star = free_surface(w_n, has_p, n0_n, count0, beta, count_ratio)
             active = has_p & ~surface
 
             # 5. PPE
@@ -308,7 +310,12 @@ def make_model(scene: Scene) -> Model:
     particles = Particles(position=particles.position, kind=particles.kind, l0=l0,
                           length=particles.length, bounds=bounds)
     dt = scene["time.dt"]
-    sample_every = max(1, int(round(scene["gauges.interval"] / dt)))
+    if scene.has_gauges or scene.has_probes:
+        sample_every = max(1, int(round(scene["gauges.interval"] / dt)))
+    elif scene["output.frame_interval"] > 0:
+        sample_every = max(1, int(round(scene["output.frame_interval"] / dt)))
+    else:
+        sample_every = scene["solver.chunk_steps"]
     return Model(scene=scene, particles=particles, plan=plan, dtype=dtype, dt=dt,
                  sample_every=sample_every, n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
                  lap_coef_n=kn.lap_coef / l0**2, lap_coef_lap=kl.lap_coef / l0**2,

@@ -53,7 +53,7 @@ class Paddle:
         return ramp * s, dramp * s + ramp * ds
 
     def place(self, base: Array, t: Array, gain: Array) -> tuple[Array, Array]:
-        """Positions (M, 2) and velocities (M, 2) of paddle particles with rest positions ``base``."""
+        """Positions and velocities (M, 2) of paddle particles with rest positions ``base``."""
         x, dx = self.signal(t, gain)
         if self.kind == "piston":
             pos = base + jnp.stack([x, 0.0 * x])[None, :]
