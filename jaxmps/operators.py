@@ -29,6 +29,7 @@ __all__ = [
     "gradient",
     "neighbourhood_min",
     "artificial_viscosity",
+    "velocity_gradient",
 ]
 
 
@@ -128,6 +129,24 @@ def gradient(
     return jnp.where(ok[:, None], corrected, plain)
 
 
+def velocity_gradient(u: Array, idx: Array, geom: PairGeometry, w: Array, n0: float,
+                      det_min: float = 0.2) -> Array:
+    """Corrected velocity gradient G_i[a, b] = du_a/dx_b (1/s), shape (N, 2, 2).
+
+    G_i = (1/n0) sum_j (u_j - u_i) (x) rij w_ij / r_ij^2 . C_i^-1: exact for linear fields where
+    det(C_i) >= det_min / d^2; elsewhere the uncorrected (d/n0) form.
+    """
+    du = gather(u, idx) - u[:, None, :]
+    coef = jnp.where(w > 0, w / (geom.r * geom.r), 0.0)
+    m = jnp.einsum("nk,nka,nkb->nab", coef, du, geom.rij) / n0
+    c = corrective_matrix(geom, w, n0)
+    det = c[:, 0, 0] * c[:, 1, 1] - c[:, 0, 1] * c[:, 1, 0]
+    ok = det > det_min / 4.0
+    safe = jnp.where(ok[:, None, None], c, jnp.eye(2)[None])
+    corrected = jnp.einsum("nab,nbc->nac", m, jnp.linalg.inv(safe))
+    return jnp.where(ok[:, None, None], corrected, 2.0 * m)
+
+
 def artificial_viscosity(
     u: Array,
     idx: Array,
@@ -138,15 +157,24 @@ def artificial_viscosity(
     n0: float,
     delta: Array | float,
     approaching_only: bool = False,
+    grad_u: Array | None = None,
 ) -> Array:
     """The seed's artificial viscosity acceleration (m/s^2), shape (N, 2).
 
     a_i = (delta c / n0) sum_j [u_ji . r_ji / (r_ji^2 + 0.01 re^2)] (re / r_ji)^2 r_ji / r_ji,
     with u_ji = u_j - u_i, r_ji = r_j - r_i, over pairs where ``w_mask`` (N, K) is true.
     Approaching pairs (u_ji . r_ji < 0) are pushed apart.
+
+    With ``grad_u`` (N, 2, 2) the linear part of the velocity field is removed first,
+    u_ji <- u_ji - (G_i + G_j)/2 r_ji, so a smooth flow (waves) feels no drag, even on the
+    one-sided stencils of the free surface, while particle-scale noise is damped as before.
+    The pair term stays antisymmetric: momentum is conserved in either form.
     """
     uj = gather(u, idx)
     uij = uj - u[:, None, :]
+    if grad_u is not None:
+        g_pair = 0.5 * (grad_u[:, None] + gather(grad_u, idx))
+        uij = uij - jnp.einsum("nkab,nkb->nka", g_pair, geom.rij)
     dot = jnp.sum(uij * geom.rij, axis=-1)
     if approaching_only:
         dot = jnp.minimum(dot, 0.0)

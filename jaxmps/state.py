@@ -25,15 +25,15 @@ def _register(cls):
 class State:
     """One time level k.
 
-    position (N, 2) m; velocity (N, 2) m/s; pressure (N,) Pa; n_k, n_km1 (N,) number densities
-    at levels k and k-1 (radius re_n); time () s; step () int32.
+    position (N, 2) m; velocity (N, 2) m/s; pressure (N,) Pa; n_prev (N,) number density at
+    level k-1 (the PPE source's radius; level k is recomputed from the positions); time () s;
+    step () int32.
     """
 
     position: Array
     velocity: Array
     pressure: Array
-    n_k: Array
-    n_km1: Array
+    n_prev: Array
     time: Array
     step: Array
 

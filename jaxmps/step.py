@@ -12,7 +12,7 @@ Order of one step k -> k+1 (time t -> t + dt):
  4. n* at r*, free-surface flags (n* < beta n0 and neighbour count < count_ratio N0);
  5. PPE (Kondo-Koshizuka source) by warm-started Jacobi CG; optional clamp of P < 0;
  6. corrected gradient with the neighbourhood minimum P^ at r*; u, r corrected;
- 7. absorber on fluid velocities; n^{k+1} at r^{k+1} for the next source.
+ 7. absorber on fluid velocities; n^k (computed at the start from r^k) is kept as n^{k-1}.
 Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the bed (m).
 """
 
@@ -126,15 +126,21 @@ class Model:
             velocity = velocity.at[mi].set(vel_m)
         nbrs = self.plan.allocate(position)
         geom = ops.pair_geometry(position, nbrs.idx)
-        n = ops.number_density(ops.weight(geom, self.re_n))
+        n = ops.number_density(ops.weight(geom, self.re_source))
         state = State(position=position, velocity=velocity,
-                      pressure=jnp.asarray(pressure, self.dtype), n_k=n, n_km1=n,
+                      pressure=jnp.asarray(pressure, self.dtype), n_prev=n,
                       time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32))
         return state
 
     @property
     def re_n(self) -> float:
         return self.scene["physics.re_n"] * self.particles.l0
+
+    @property
+    def re_source(self) -> float:
+        """Radius (m) of the number density in the PPE source."""
+        key = self.scene["physics.source_radius"]
+        return self.re_lap if key == "re_lap" else self.re_n
 
     @property
     def re_lap(self) -> float:
@@ -172,6 +178,12 @@ class Model:
         clamp = sc["physics.clamp_negative"]
         correct, det_min = sc["physics.gradient_correction"], sc["physics.det_min"]
         av_only = sc["physics.av_approaching_only"]
+        grad_min = sc["physics.gradient_reference"] == "min"
+        src_lap = sc["physics.source_radius"] == "re_lap"
+        re_src = self.re_source
+        n0_src = self.n0_lap if src_lap else self.n0_n
+        av_filter = sc["physics.av_form"] == "filtered"
+        av_walls = sc["physics.av_walls"]
         n0_n, count0 = self.n0_n, self.count0
         plan = self.plan
 
@@ -186,14 +198,20 @@ class Model:
 
             # 2. predictor
             geom = ops.pair_geometry(pos, idx)
+            n_k = ops.number_density(ops.weight(geom, re_src))
             acc = jnp.broadcast_to(gvec, vel.shape)
             if nu > 0:
                 acc = acc + nu * ops.laplacian(vel, idx, ops.weight(geom, re_lap),
                                                self.lap_coef_lap)
             if use_av:
-                w_av = ops.weight(geom, re_n) > 0
-                acc = acc + ops.artificial_viscosity(vel, idx, geom, w_av & has_p_j, re_n, c,
-                                                     n0_n, params.delta, av_only)
+                w_av = ops.weight(geom, re_n)
+                grad_u = None
+                if av_filter:
+                    w_f = jnp.where(fluid_j, w_av, 0.0)
+                    grad_u = ops.velocity_gradient(vel, idx, geom, w_f, n0_n, det_min)
+                av_mask = (w_av > 0) & (has_p_j if av_walls else fluid_j)
+                acc = acc + ops.artificial_viscosity(vel, idx, geom, av_mask, re_n, c, n0_n,
+                                                     params.delta, av_only, grad_u)
             u_star = jnp.where(fluid[:, None], vel + dt * acc, vel)
             # Time from the integer step count: a float32 running sum would drift (~1e-6 s
             # per step, a visible phase error after 10^4 steps).
@@ -225,7 +243,9 @@ class Model:
             active = has_p & ~surface
 
             # 5. PPE
-            rhs = source(n_star, state.n_k, state.n_km1, n0_n, dt, b_coef, gamma_coef)
+            if src_lap:
+                n_star = ops.number_density(ops.weight(geom_s, re_src))
+            rhs = source(n_star, n_k, state.n_prev, n0_src, dt, b_coef, gamma_coef)
             rhs = jnp.where(active, rhs, 0.0)
             w_lap = ops.weight(geom_s, re_lap)
             op = make_operator(idx, w_lap, has_p_j, active, self.lap_coef_lap, rho, alpha_dt2)
@@ -236,7 +256,7 @@ class Model:
 
             # 6. gradient and correction
             w_g = jnp.where(has_p_j, w_n, 0.0)
-            p_hat = ops.neighbourhood_min(p, idx, w_g)
+            p_hat = ops.neighbourhood_min(p, idx, w_g) if grad_min else p
             grad = ops.gradient(p, p_hat, idx, geom_s, w_g, n0_n, correct, det_min)
             u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
             r_new = jnp.where(fluid[:, None], r_star + dt * (u_new - u_star), r_star)
@@ -244,12 +264,11 @@ class Model:
             # 7. absorber, density for the next step, diagnostics
             if absorb is not None:
                 u_new = absorb(r_new, u_new, fluid)
-            geom_new = ops.pair_geometry(r_new, idx)
-            n_new = ops.number_density(ops.weight(geom_new, re_n))
-            new = State(position=r_new, velocity=u_new, pressure=p, n_k=n_new,
-                        n_km1=state.n_k, time=t1, step=state.step + 1)
-            ff = geom_new.valid & fluid[:, None] & fluid_j & (geom_new.r < re_n)
-            min_d = jnp.min(jnp.where(ff, geom_new.r, jnp.inf))
+            new = State(position=r_new, velocity=u_new, pressure=p, n_prev=n_k, time=t1,
+                        step=state.step + 1)
+            # Minimum fluid pair distance of the positions this step started from (r^k).
+            ff = geom.valid & fluid[:, None] & fluid_j & (geom.r < re_n)
+            min_d = jnp.min(jnp.where(ff, geom.r, jnp.inf))
             x, z = r_new[:, 0], r_new[:, 1]
             bad = ~(jnp.isfinite(x) & jnp.isfinite(z) & jnp.isfinite(u_new).all(axis=1)
                     & (x > x_min) & (x < x_max) & (z > z_min) & (z < z_max))

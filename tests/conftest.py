@@ -8,8 +8,8 @@ from jaxmps import load_scene
 from jaxmps.simulate import Runner
 
 SMALL_TANK = {
-    "tank.length": 0.6, "tank.depth": 0.3, "tank.height": 0.4, "particles.spacing": 0.02,
-    "time.dt": 0.001, "output.frame_interval": 0.1, "probes.points": [[0.3, 0.02]],
+    "tank.length": 1.0, "tank.depth": 0.5, "tank.height": 0.6, "particles.spacing": 0.025,
+    "time.dt": 0.001, "output.frame_interval": 0.1, "probes.points": [[0.5, 0.025]],
 }
 
 
@@ -25,5 +25,5 @@ def small_tank_runner(small_tank_scene):
 
 @pytest.fixture(scope="session")
 def small_tank_run(small_tank_runner):
-    """3 s of a 0.6 m x 0.3 m tank at l0 = 0.02 m (450 fluid particles), frames every 0.1 s."""
+    """3 s of a 1.0 m x 0.5 m tank at l0 = 0.025 m (800 fluid particles), frames every 0.1 s."""
     return small_tank_runner.run(keep_frames=True)

@@ -17,7 +17,9 @@ def test_forced_overflow_reallocates_and_matches(small_tank_runner):
     a, b = np.asarray(ample.state.position), np.asarray(tiny.state.position)
     # Same pairs, same physics; only the padding differs, so float32 round-off at most.
     assert np.abs(a - b).max() <= 1e-5 * np.abs(a).max()
-    assert np.allclose(ample.probe_pressure, tiny.probe_pressure, rtol=1e-4, atol=1e-2)
+    # Pressures come from CG solves to a relative residual of 1e-5 whose float32 iterations
+    # depend on the summation order: agreement to 1e-3 relative is that tolerance, not physics.
+    assert np.allclose(ample.probe_pressure, tiny.probe_pressure, rtol=1e-3)
 
 
 def test_blow_up_names_step_time_and_count(small_tank_runner, small_tank_scene):
