@@ -18,7 +18,8 @@ __all__ = ["wave_case", "theory_elevation", "window", "score_gauges"]
 
 
 def wave_case(scene: Scene) -> wavetheory.WaveCase:
-    return wavetheory.describe(scene["wave.height"], scene["wave.period"], scene["flume.depth"],
+    """Target wave at the simulated depth (whole particle rows, ``Scene.water_depth``)."""
+    return wavetheory.describe(scene["wave.height"], scene["wave.period"], scene.water_depth,
                                g=scene["physics.g"])
 
 

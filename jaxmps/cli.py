@@ -63,6 +63,8 @@ def _run(args) -> int:
     except SceneError as err:
         print(f"jaxmps: error: {err}", file=sys.stderr)
         return 2
+    for w in scene.warnings:
+        print(f"jaxmps: warning: {w}", file=sys.stderr)
     out = Path(args.out) if args.out else Path(f"{scene.name}.h5")
     if out.exists() and not args.force:
         print(f"jaxmps: error: --out: {str(out)!r} exists (use --force to overwrite)",
@@ -126,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
         except SceneError as err:
             print(f"jaxmps: error: {err}", file=sys.stderr)
             return 2
+        for w in scene.warnings:
+            print(f"jaxmps: warning: {w}", file=sys.stderr)
         print(scene.to_toml(units=True), end="")
         return 0
     if args.command == "run":

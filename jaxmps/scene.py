@@ -277,9 +277,11 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 @dataclass(frozen=True)
 class Scene:
-    """A resolved, validated scene. ``values`` maps every applicable dotted key to its value."""
+    """A resolved, validated scene. ``values`` maps every applicable dotted key to its value;
+    ``warnings`` lists legal but doubtful choices, each naming its key and criterion."""
 
     values: Mapping[str, Any] = field(repr=False)
+    warnings: tuple[str, ...] = ()
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -325,6 +327,11 @@ class Scene:
         return self["flume.height"] if self.type == "flume" else self["tank.height"]
 
     @property
+    def water_depth(self) -> float:
+        """Depth of the water actually simulated (m): a whole number of particle rows."""
+        return round(self.still_depth / self.l0) * self.l0
+
+    @property
     def still_depth(self) -> float:
         """Still-water depth (m); for a dam break the column height."""
         if self.type == "flume":
@@ -336,7 +343,7 @@ class Scene:
     def replace(self, **overrides: Any) -> Scene:
         """A new validated scene with dotted-key overrides (use ``__`` for ``.`` in names)."""
         flat = {k.replace("__", "."): v for k, v in overrides.items()}
-        return resolve({**self.values, **flat}, strict_derived=False)
+        return resolve({**self.values, **flat})
 
     def to_toml(self, units: bool = False) -> str:
         return to_toml(self.values, units=units)
@@ -418,14 +425,9 @@ def _check_geometry(v: dict[str, Any]) -> None:
         if absorber_len >= length - 1.0 * depth:
             raise SceneError(f"absorber.length: {absorber_len!r} m leaves less than one depth of "
                              f"flume before it (flume.length = {length!r} m)")
-        if v["absorber.kind"] != "none":
-            for x in v["gauges.x"]:
-                if x > length - absorber_len:
-                    raise SceneError(f"gauges.x: {x!r} m lies inside the absorber "
-                                     f"(x > {length - absorber_len:g} m)")
 
 
-def resolve(values: Mapping[str, Any], strict_derived: bool = True) -> Scene:
+def resolve(values: Mapping[str, Any]) -> Scene:
     """Fill defaults, coerce, validate and derive; return a :class:`Scene`."""
     raw = dict(values)
     if "type" in raw:
@@ -452,7 +454,27 @@ def resolve(values: Mapping[str, Any], strict_derived: bool = True) -> Scene:
         if out["absorber.length"] == 0.0 and out["absorber.kind"] != "none":
             out["absorber.length"] = round(float(case.L), 3)
     _check_geometry(out)
-    return Scene(out)
+    warnings: list[str] = []
+    if scene_type == "flume":
+        warnings += [f"wave: {msg}" for msg in wavetheory.validity(case)]
+        if out["wave.height"] / out["particles.spacing"] < 8:
+            warnings.append(f"particles.spacing: {out['particles.spacing']!r} m gives "
+                            f"{out['wave.height'] / out['particles.spacing']:.1f} particles per "
+                            "wave height (< 8: expect a damped, noisy wave)")
+    if scene_type == "flume" and out["absorber.kind"] != "none":
+        x_abs = out["flume.length"] - out["absorber.length"]
+        for x in out["gauges.x"]:
+            if x > x_abs:
+                warnings.append(f"gauges.x: {x!r} m lies inside the absorber (x > {x_abs:g} m): "
+                                "it records damped waves")
+    depth_key = {"flume": "flume.depth", "tank": "tank.depth", "dam_break": "dam.height"}
+    for key in (depth_key[scene_type], "flume.length" if scene_type == "flume" else
+                "tank.length"):
+        rows = out[key] / out["particles.spacing"]
+        if abs(rows - round(rows)) > 1e-6 * max(rows, 1.0):
+            warnings.append(f"{key}: {out[key]!r} m is not a whole number of spacings; the "
+                            f"simulated value is {round(rows) * out['particles.spacing']:.6g} m")
+    return Scene(out, tuple(warnings))
 
 
 def builtin_scenes() -> dict[str, str]:

@@ -72,7 +72,7 @@ class Paddle:
 
 def make_paddle(scene: Scene) -> Paddle:
     """Paddle of a flume scene from its wave keys (theoretical stroke at gain 1)."""
-    case = wavetheory.describe(scene["wave.height"], scene["wave.period"], scene["flume.depth"],
+    case = wavetheory.describe(scene["wave.height"], scene["wave.period"], scene.water_depth,
                                g=scene["physics.g"])
     kind = scene["wavemaker.kind"]
     if kind == "piston":
@@ -82,6 +82,6 @@ def make_paddle(scene: Scene) -> Paddle:
         amp1, amp2 = 0.5 * wavetheory.flap_stroke(case), 0.0
     return Paddle(kind=kind, omega=float(case.omega), amp1=float(amp1), amp2=float(amp2),
                   ramp_time=float(scene["wave.ramp_periods"] * scene["wave.period"]),
-                  depth=float(scene["flume.depth"]))
+                  depth=float(scene.water_depth))
 
 

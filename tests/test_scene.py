@@ -1,0 +1,101 @@
+"""Scene loading and validation: defaults, overrides, derived values, warnings and errors that
+name the key, the value and what is allowed."""
+
+import pytest
+
+from jaxmps import load_scene
+from jaxmps.scene import SCHEMA, SceneError, builtin_scenes, parse_override, resolve
+
+
+def test_builtins_load_and_round_trip():
+    for name in builtin_scenes():
+        scene = load_scene(name)
+        import tomllib
+
+        again = resolve({k: v for k, v in _flatten(tomllib.loads(scene.to_toml())).items()})
+        assert dict(again.values) == dict(scene.values)
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def test_seed_scene_matches_the_seed():
+    s = load_scene("stokes2")
+    assert (s["flume.length"], s["flume.depth"], s["wave.height"], s["wave.period"]) == (
+        15.0, 0.64, 0.15, 2.0)
+    assert s["time.dt"] == 0.001 and s["wave.order"] == 2 and s["wavemaker.kind"] == "piston"
+    assert {2.0, 4.0, 6.0} <= set(s["gauges.x"])
+    assert s["absorber.length"] == pytest.approx(4.471, abs=1e-3)  # one wavelength, derived
+    from jaxmps.geometry import build
+    from jaxmps.wavemaker import make_paddle
+
+    assert build(s, make_paddle(s).max_travel).n <= 42236
+
+
+@pytest.mark.parametrize("over, needle", [
+    ({"tank.lenght": 1.0}, "did you mean 'tank.length'"),
+    ({"wave.height": 0.1}, "wave.height: not a key of a 'tank' scene"),
+    ({"time.dt": 0.0}, "time.dt: 0.0 is outside the allowed range"),
+    ({"time.dt": "fast"}, "time.dt: 'fast' is not a number"),
+    ({"particles.wall_layers": 1.5}, "particles.wall_layers: 1.5 is not an integer"),
+    ({"physics.clamp_negative": 1}, "physics.clamp_negative: 1 is not true or false"),
+    ({"solver.dtype": "float16"}, "solver.dtype: 'float16' is not one of"),
+    ({"tank.depth": 0.7}, "tank.depth: 0.7 m is above tank.height"),
+    ({"gauges.x": [1.5]}, "gauges.x: 1.5 m is outside the water"),
+    ({"gauges.x": ["a"]}, "gauges.x: 'a'"),
+    ({"particles.dummy_layers": 0}, "fewer than the 4 required"),
+    ({"time.dt": 0.02}, "time.dt: 0.02 s is above the stability limit"),
+    ({"particles.spacing": 0.2}, "tank.depth: 0.5 m is under 4 particle spacings"),
+    ({"probes.points": [[0.5]]}, "probes.points: [0.5] is not a point"),
+    ({"output.frame_interval": 0.0005}, "output.frame_interval: 0.0005 s is shorter"),
+])
+def test_invalid_tank_values_name_key_and_allowed(over, needle):
+    with pytest.raises(SceneError, match=None) as exc:
+        load_scene("hydrostatic", over)
+    assert needle in str(exc.value)
+    assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("over, needle", [
+    ({"wave.height": 0.6}, "McCowan"),
+    ({"wave.height": 0.45, "wave.period": 1.0, "flume.height": 2.0}, "Miche"),
+    ({"wavemaker.kind": "paddle"}, "wavemaker.kind: 'paddle' is not one of 'piston', 'flap'"),
+    ({"absorber.length": 14.9}, "absorber.length: 14.9 m leaves less than one depth"),
+    ({"wave.height": 0.3}, "flume.height: 0.96 m is below depth + 2 H"),
+    ({"wave.order": 3}, "wave.order: 3 is not one of 1, 2"),
+])
+def test_invalid_flume_values(over, needle):
+    with pytest.raises(SceneError) as exc:
+        load_scene("stokes2", over)
+    assert needle in str(exc.value)
+
+
+def test_doubtful_choices_warn_and_run():
+    s = load_scene("stokes2", {"wave.period": 6.0, "absorber.length": 5.0})  # Ursell > limit
+    assert any("Madsen" in w for w in s.warnings)
+    s = load_scene("stokes2", {"flume.depth": 0.5})  # 31.25 rows of 0.016 m
+    assert any("flume.depth" in w and "0.496" in w for w in s.warnings)
+    assert s.water_depth == pytest.approx(0.496)
+    s = load_scene("stokes2", {"flume.length": 10.0})  # gauges at 7.5, 8 m in the absorber
+    assert any("inside the absorber" in w for w in s.warnings)
+
+
+def test_parse_override_values():
+    assert parse_override("time.dt=0.002") == ("time.dt", 0.002)
+    assert parse_override('wavemaker.kind="flap"') == ("wavemaker.kind", "flap")
+    assert parse_override("wavemaker.kind=flap") == ("wavemaker.kind", "flap")
+    assert parse_override("gauges.x=[2.0, 4.0]") == ("gauges.x", [2.0, 4.0])
+    with pytest.raises(SceneError):
+        parse_override("time.dt")
+
+
+def test_every_key_is_documented():
+    for key in SCHEMA.values():
+        assert key.unit and key.doc, key.name
