@@ -53,6 +53,7 @@ class RunResult:
     wall_time_s: float
     n_particles: int
     reallocations: int
+    capacity: int
     frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
 
 
@@ -215,7 +216,8 @@ class Runner:
             probe_t=np.concatenate(p_t) if p_p else np.zeros(0),
             probe_pressure=np.concatenate(p_p) if p_p else np.zeros((0, 0)),
             diagnostics=diag, state=state, n_steps=int(state.step), wall_time_s=wall,
-            n_particles=m.n, reallocations=reallocations, frames=frames)
+            n_particles=m.n, reallocations=reallocations, capacity=int(nbrs.max_occupancy),
+            frames=frames)
 
 
 def simulate(scene: Scene, params: Params | None = None, out: str | Path | None = None,

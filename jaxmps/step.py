@@ -101,8 +101,11 @@ class Model:
         return np.nonzero(self._mask(Kind.MOVING_WALL, Kind.MOVING_DUMMY))[0]
 
     # -- set-up -------------------------------------------------------------------------------
-    def initial_state(self, params: Params) -> State:
-        """Particles at rest on the lattice with a hydrostatic initial pressure (Pa)."""
+    def initial_state(self, params: Params, nbrs=None) -> State:
+        """Particles at rest on the lattice with a hydrostatic initial pressure (Pa).
+
+        Traceable in ``params`` when a neighbour list ``nbrs`` is given (allocation is not).
+        """
         p0 = self.particles.position
         fluid = self.fluid_np
         rho, g = self.scene["physics.rho"], self.scene["physics.g"]
@@ -124,7 +127,8 @@ class Model:
                                              params.stroke_gain)
             position = position.at[mi].set(pos_m)
             velocity = velocity.at[mi].set(vel_m)
-        nbrs = self.plan.allocate(position)
+        if nbrs is None:
+            nbrs = self.plan.allocate(position)
         geom = ops.pair_geometry(position, nbrs.idx)
         n = ops.number_density(ops.weight(geom, self.re_source))
         state = State(position=position, velocity=velocity,

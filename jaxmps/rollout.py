@@ -1,0 +1,110 @@
+"""Rollout: the simulation as a pure function of the traced ``Params``, for ``jax.grad``,
+``jax.jacfwd``, ``jax.vmap`` and ``jax.jit``.
+
+Owns the differentiable driver; must not do I/O. The same step as the command line runs in a
+nested scan: the outer scan over gauge samples, the inner ``sample_every`` steps wrapped in
+``jax.checkpoint``, so reverse mode stores one carry per sample, not per step. The neighbour
+capacity is fixed before tracing (by default from a forward run at the given parameters, with
+margin); an overflow inside a traced rollout cannot re-allocate, so it raises an error naming
+the capacity to use instead of returning a silently wrong value or gradient.
+
+Output: gauge elevations (T, G) in m, offset removed, at t = k * gauges.interval (k = 1..T) —
+the values the command line writes to ``/gauges/eta`` after its first row (t = 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import jax
+import jax.numpy as jnp
+from jax import Array
+
+from jaxmps.scene import Scene
+from jaxmps.state import Params
+from jaxmps.step import Model, make_model
+
+__all__ = ["make_rollout", "rollout", "RolloutOverflowError"]
+
+
+class RolloutOverflowError(RuntimeError):
+    """The neighbour list overflowed inside a traced rollout."""
+
+
+_MODELS: dict[str, Model] = {}
+
+
+def _cached_model(scene: Scene) -> Model:
+    """One compiled model per resolved scene (keyed by its TOML text)."""
+    key = scene.to_toml()
+    if key not in _MODELS:
+        _MODELS[key] = make_model(scene)
+    return _MODELS[key]
+
+
+def _raise_overflow(flag, capacity: int) -> None:
+    if bool(flag):
+        raise RolloutOverflowError(
+            f"neighbour list overflowed during a rollout with capacity {capacity}: pass a "
+            "larger capacity= to make_rollout/rollout (or run jaxmps.simulate once to size it)")
+
+
+def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
+                 model: Model | None = None) -> Callable[[Params], Array]:
+    """A pure function ``params -> eta (T, G)`` with a fixed neighbour ``capacity``.
+
+    ``n_samples`` defaults to the scene's duration in gauge samples.
+    """
+    if not scene.has_gauges:
+        raise ValueError("gauges.x: a rollout needs at least one gauge")
+    m = model if model is not None else _cached_model(scene)
+    step, sample = m.make_step(), m.make_sample()
+    se = m.sample_every
+    if n_samples is None:
+        n_samples = max(1, int(round(scene["time.duration"] / (se * m.dt))))
+    pos0 = m.particles.position
+    nbrs0 = m.plan.allocate(jnp.asarray(pos0, m.dtype))
+    k = int(capacity)
+    extra = k - nbrs0.max_occupancy
+    if extra < 0:
+        nbrs0 = nbrs0.set(idx=nbrs0.idx[:, :k], max_occupancy=k)
+    else:
+        nbrs0 = m.plan.allocate(jnp.asarray(pos0, m.dtype), extra_capacity=extra)
+
+    def run(params: Params) -> Array:
+        state = m.initial_state(params, nbrs=nbrs0)
+        raw0 = sample(state)["gauges"]
+
+        @jax.checkpoint
+        def block(carry):
+            def inner(c, _):
+                s, nb = c
+                s, nb, _ = step(s, params, nb)
+                return (s, nb), None
+
+            carry, _ = jax.lax.scan(inner, carry, None, length=se)
+            return carry
+
+        def outer(carry, _):
+            carry = block(carry)
+            return carry, sample(carry[0])["gauges"]
+
+        (state, nbrs), readings = jax.lax.scan(outer, (state, nbrs0), None, length=n_samples)
+        jax.debug.callback(_raise_overflow, nbrs.did_buffer_overflow, capacity=k)
+        return readings - raw0[None, :]
+
+    return run
+
+
+def rollout(scene: Scene, params: Params, capacity: int | None = None,
+            margin: float = 1.25) -> Array:
+    """Gauge elevations (T, G) in m for ``params``; differentiable in every Params leaf.
+
+    Without ``capacity`` a forward run (outside any trace, so ``params`` must be concrete)
+    sizes the neighbour list: its largest occupancy times ``margin``.
+    """
+    if capacity is None:
+        from jaxmps.simulate import Runner
+
+        res = Runner(_cached_model(scene)).run(params)
+        capacity = int(res.capacity * margin) + 2
+    return make_rollout(scene, capacity)(params)

@@ -1,0 +1,71 @@
+"""Differentiable rollout: the same gauges as the driver, gradients against central finite
+differences in float64 (100 steps of a small flume), and vmap over parameter sets."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxmps import load_scene
+from jaxmps.rollout import make_rollout, rollout
+from jaxmps.simulate import Runner
+from jaxmps.step import default_params
+
+SMALL_FLUME = {
+    "flume.length": 3.0, "flume.depth": 0.3, "flume.height": 0.5, "wave.height": 0.04,
+    "wave.period": 1.0, "wave.ramp_periods": 0.5, "absorber.length": 1.0,
+    "gauges.x": [0.6, 1.2], "gauges.interval": 0.01, "particles.spacing": 0.03,
+    "time.dt": 0.002, "output.frame_interval": 0.0,
+}
+
+
+def test_rollout_matches_driver_float32():
+    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.2})
+    params = default_params(scene)
+    eta = np.asarray(rollout(scene, params))
+    res = Runner(scene).run(params)
+    assert eta.shape == (20, 2)
+    assert np.allclose(eta, res.gauge_eta[1:], atol=1e-6)
+
+
+def test_gradients_match_central_differences_float64():
+    with jax.enable_x64(True):
+        scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.2,
+                                       "solver.dtype": "float64", "solver.cg_tol": 1e-13,
+                                       "solver.cg_maxiter": 2000})
+        p0 = default_params(scene, jnp.float64)
+        capacity = Runner(scene).run(p0).capacity + 8
+        run = jax.jit(make_rollout(scene, capacity))
+
+        def loss(p):
+            return jnp.sum(run(p) ** 2) * 1e4
+
+        g = jax.grad(loss)(p0)
+        for name, h in (("stroke_gain", 1e-4), ("delta", 1e-4)):
+            def f(v, name=name):
+                return float(loss(p0.replace(**{name: jnp.asarray(v, jnp.float64)})))
+
+            v0 = float(getattr(p0, name))
+            fd = (f(v0 + h) - f(v0 - h)) / (2 * h)
+            ad = float(getattr(g, name))
+            # 100 steps: the loss is smooth here (no surface flag or neighbour change inside
+            # +-h), so autodiff and central differences agree to 1e-3 (the acceptance bound).
+            assert ad == pytest.approx(fd, rel=1e-3), (name, ad, fd)
+            assert fd != 0.0
+
+
+def test_vmap_over_params_equals_single_runs():
+    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.1})
+    p0 = default_params(scene)
+    capacity = Runner(scene).run(p0).capacity + 8
+    run = make_rollout(scene, capacity)
+    gains = jnp.asarray([0.8, 1.0, 1.2], jnp.float32)
+    batch = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, gains.shape), p0)
+    batch = batch.replace(stroke_gain=gains)
+    etas = np.asarray(jax.jit(jax.vmap(run))(batch))
+    depth = scene.water_depth
+    for k, gval in enumerate(gains):
+        single = np.asarray(run(p0.replace(stroke_gain=gval)))
+        # eta is a column reading (about the depth, 0.3 m) minus its initial value: float32
+        # agreement is judged relative to that reading, 1e-5 of it (a few ulps of 0.3 m).
+        assert np.abs(etas[k] - single).max() <= 1e-5 * depth
