@@ -15,6 +15,7 @@ the values the command line writes to ``/gauges/eta`` after its first row (t = 0
 from __future__ import annotations
 
 from collections.abc import Callable
+
 import jax
 import jax.numpy as jnp
 from jax import Array

@@ -174,7 +174,6 @@ class Model:
         if sc.has_absorber:
             absorb = make_absorber(sc["absorber.kind"], self.particles.length,
                                    sc["absorber.length"], sc["absorber.strength"], dt)
-        use_av = True  # delta is traced; a zero delta simply adds nothing
         collision = sc["physics.collision"]
         coll_d = sc["physics.collision_distance"] * l0
         coll_e = sc["physics.restitution"]
@@ -207,15 +206,15 @@ class Model:
             if nu > 0:
                 acc = acc + nu * ops.laplacian(vel, idx, ops.weight(geom, re_lap),
                                                self.lap_coef_lap)
-            if use_av:
-                w_av = ops.weight(geom, re_n)
-                grad_u = None
-                if av_filter:
-                    w_f = jnp.where(fluid_j, w_av, 0.0)
-                    grad_u = ops.velocity_gradient(vel, idx, geom, w_f, n0_n, det_min)
-                av_mask = (w_av > 0) & (has_p_j if av_walls else fluid_j)
-                acc = acc + ops.artificial_viscosity(vel, idx, geom, av_mask, re_n, c, n0_n,
-                                                     params.delta, av_only, grad_u)
+            # Artificial viscosity: always traced, since delta is a traced parameter.
+            w_av = ops.weight(geom, re_n)
+            grad_u = None
+            if av_filter:
+                w_f = jnp.where(fluid_j, w_av, 0.0)
+                grad_u = ops.velocity_gradient(vel, idx, geom, w_f, n0_n, det_min)
+            av_mask = (w_av > 0) & (has_p_j if av_walls else fluid_j)
+            acc = acc + ops.artificial_viscosity(vel, idx, geom, av_mask, re_n, c, n0_n,
+                                                 params.delta, av_only, grad_u)
             u_star = jnp.where(fluid[:, None], vel + dt * acc, vel)
             # Time from the integer step count: a float32 running sum would drift (~1e-6 s
             # per step, a visible phase error after 10^4 steps).
