@@ -124,6 +124,9 @@ SCHEMA: dict[str, Key] = {
            choices=("float32", "float64")),
         _k("solver.cg_tol", float, 1e-5, "-", "CG relative residual tolerance", 1e-14, 1e-1),
         _k("solver.cg_maxiter", int, 500, "-", "CG iteration cap", 1, 100000),
+        _k("solver.warm_start", str, "previous", "-",
+           "CG initial guess: 'previous' pressure or linear 'extrapolate' from two levels",
+           choices=("previous", "extrapolate")),
         _k("solver.skin", float, 0.3, "l0", "neighbour-list skin", 0.0, 3.0),
         _k("solver.capacity_multiplier", float, 1.3, "-", "neighbour-list capacity margin",
            1.0, 4.0),
@@ -417,6 +420,13 @@ def _check_geometry(v: dict[str, Any]) -> None:
     if v["time.dt"] > dt_max:
         raise SceneError(f"time.dt: {v['time.dt']!r} s is above the stability limit "
                          f"0.2 l0 / {what} = {dt_max:.3g} s for this scene")
+    # Explicit artificial viscosity: its rate is about delta c / l0 per pair; measured here,
+    # delta c dt / l0 = 0.25 ran and 0.75 blew up within 40 steps (dam break).
+    av_number = v["physics.delta"] * v["physics.c"] * v["time.dt"] / l0
+    if av_number > 0.4:
+        raise SceneError(f"physics.delta: {v['physics.delta']!r} gives delta c dt / l0 = "
+                         f"{av_number:.3g}, above the explicit viscosity limit 0.4 (lower delta, "
+                         "c or dt)")
     if t == "flume":
         if height < depth + 2 * v["wave.height"]:
             raise SceneError(f"flume.height: {height!r} m is below depth + 2 H = "
@@ -471,7 +481,7 @@ def resolve(values: Mapping[str, Any]) -> Scene:
     for key in (depth_key[scene_type], "flume.length" if scene_type == "flume" else
                 "tank.length"):
         rows = out[key] / out["particles.spacing"]
-        if abs(rows - round(rows)) > 1e-6 * max(rows, 1.0):
+        if abs(rows - round(rows)) > 1e-3 * max(rows, 1.0):  # over 0.1 % off
             warnings.append(f"{key}: {out[key]!r} m is not a whole number of spacings; the "
                             f"simulated value is {round(rows) * out['particles.spacing']:.6g} m")
     return Scene(out, tuple(warnings))

@@ -25,7 +25,8 @@ def _register(cls):
 class State:
     """One time level k.
 
-    position (N, 2) m; velocity (N, 2) m/s; pressure (N,) Pa; n_prev (N,) number density at
+    position (N, 2) m; velocity (N, 2) m/s; pressure, pressure_prev (N,) Pa at levels k and
+    k-1 (the CG's warm start extrapolates from both); n_prev (N,) number density at
     level k-1 (the PPE source's radius; level k is recomputed from the positions); time () s;
     step () int32.
     """
@@ -33,6 +34,7 @@ class State:
     position: Array
     velocity: Array
     pressure: Array
+    pressure_prev: Array
     n_prev: Array
     time: Array
     step: Array

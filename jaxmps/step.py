@@ -132,7 +132,8 @@ class Model:
         geom = ops.pair_geometry(position, nbrs.idx)
         n = ops.number_density(ops.weight(geom, self.re_source))
         state = State(position=position, velocity=velocity,
-                      pressure=jnp.asarray(pressure, self.dtype), n_prev=n,
+                      pressure=jnp.asarray(pressure, self.dtype),
+                      pressure_prev=jnp.asarray(pressure, self.dtype), n_prev=n,
                       time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32))
         return state
 
@@ -178,6 +179,7 @@ class Model:
         coll_d = sc["physics.collision_distance"] * l0
         coll_e = sc["physics.restitution"]
         tol, maxiter = sc["solver.cg_tol"], sc["solver.cg_maxiter"]
+        extrapolate = sc["solver.warm_start"] == "extrapolate"
         clamp = sc["physics.clamp_negative"]
         correct, det_min = sc["physics.gradient_correction"], sc["physics.det_min"]
         av_only = sc["physics.av_approaching_only"]
@@ -252,7 +254,11 @@ class Model:
             rhs = jnp.where(active, rhs, 0.0)
             w_lap = ops.weight(geom_s, re_lap)
             op = make_operator(idx, w_lap, has_p_j, active, self.lap_coef_lap, rho, alpha_dt2)
-            p, info = cg_solve(op, rhs, state.pressure, tol=tol, maxiter=maxiter)
+            if extrapolate:
+                guess = jnp.maximum(2.0 * state.pressure - state.pressure_prev, 0.0)
+            else:
+                guess = state.pressure
+            p, info = cg_solve(op, rhs, guess, tol=tol, maxiter=maxiter)
             p = jnp.where(active, p, 0.0)
             if clamp:
                 p = jnp.maximum(p, 0.0)
@@ -267,7 +273,8 @@ class Model:
             # 7. absorber, density for the next step, diagnostics
             if absorb is not None:
                 u_new = absorb(r_new, u_new, fluid)
-            new = State(position=r_new, velocity=u_new, pressure=p, n_prev=n_k, time=t1,
+            new = State(position=r_new, velocity=u_new, pressure=p,
+                        pressure_prev=state.pressure, n_prev=n_k, time=t1,
                         step=state.step + 1)
             # Minimum fluid pair distance of the positions this step started from (r^k).
             ff = geom.valid & fluid[:, None] & fluid_j & (geom.r < re_n)

@@ -55,6 +55,7 @@ def test_seed_scene_matches_the_seed():
     ({"particles.spacing": 0.2}, "tank.depth: 0.5 m is under 4 particle spacings"),
     ({"probes.points": [[0.5]]}, "probes.points: [0.5] is not a point"),
     ({"output.frame_interval": 0.0005}, "output.frame_interval: 0.0005 s is shorter"),
+    ({"physics.delta": 0.2}, "physics.delta: 0.2 gives delta c dt / l0 = 1"),
 ])
 def test_invalid_tank_values_name_key_and_allowed(over, needle):
     with pytest.raises(SceneError, match=None) as exc:
