@@ -31,6 +31,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="overwrite an existing output file")
     r.add_argument("--quiet", action="store_true", help="no progress, only errors")
     sub.add_parser("scenes", help="list the built-in scenes")
+    pl = sub.add_parser("plot", help="PNG of a run: gauges against theory, particle snapshot")
+    pl.add_argument("file", help="HDF5 file written by jaxmps run")
+    pl.add_argument("--out", default=None, help="PNG path (default: FILE.png)")
     s = sub.add_parser("show", help="print the fully resolved scene as TOML with units")
     s.add_argument("scene", nargs="?", default="default")
     s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
@@ -134,6 +137,16 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.command == "run":
         return _run(args)
+    if args.command == "plot":
+        from jaxmps.plot import plot_file
+
+        try:
+            png = plot_file(args.file, args.out)
+        except (OSError, KeyError, ValueError) as err:
+            print(f"jaxmps: error: plot: {args.file!r}: {err}", file=sys.stderr)
+            return 2
+        print(png)
+        return 0
     _parser().print_help()
     return 0
 

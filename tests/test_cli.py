@@ -70,3 +70,23 @@ def test_existing_output_is_not_overwritten(tmp_path, capsys):
     assert main(["run", "hydrostatic", *TINY, "--out", str(out)]) == 2
     assert out.read_bytes() == b"precious"
     assert "--force" in capsys.readouterr().err
+
+
+def test_plot_writes_png_for_tank_and_flume(tmp_path):
+    tank = tmp_path / "t.h5"
+    assert main(["run", "hydrostatic", *TINY, "--out", str(tank)]) == 0
+    assert main(["plot", str(tank)]) == 0
+    assert (tmp_path / "t.png").stat().st_size > 1000
+    flume = tmp_path / "f.h5"
+    assert main(["run", "stokes2", "--set", "flume.length=4.0", "--set", "absorber.length=1.5",
+                 "--set", "gauges.x=[1.0, 2.0]", "--set", "particles.spacing=0.04",
+                 "--set", "time.dt=0.002", "--set", "time.duration=0.1",
+                 "--set", "output.frame_interval=0.1", "--quiet", "--out", str(flume)]) == 0
+    png = tmp_path / "f_plot.png"
+    assert main(["plot", str(flume), "--out", str(png)]) == 0
+    assert png.stat().st_size > 1000
+
+
+def test_plot_of_a_missing_file_is_one_line(tmp_path, capsys):
+    assert main(["plot", str(tmp_path / "none.h5")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
