@@ -14,6 +14,8 @@ Owns the file layout; must not run physics. Layout (later versions add to it, ne
 
 Coordinates: x = 0 at the inner face of the left wall (paddle mean face), z = 0 at the bed.
 Every chunk is flushed, so a killed run leaves a readable file holding all chunks before it.
+An XDMF sidecar (FILE.xmf, rewritten at each flush) lets ParaView open the frames as a time
+series of point clouds with velocity, pressure and kind.
 """
 
 from __future__ import annotations
@@ -99,6 +101,54 @@ class Writer:
         for k, v in attrs.items():
             self.f.attrs[k] = v
         self.f.flush()
+        self.write_xdmf()
+
+    @property
+    def xdmf_path(self) -> Path:
+        return self.path.with_suffix(".xmf")
+
+    def write_xdmf(self) -> None:
+        """ParaView sidecar: the frames as a temporal collection of point clouds (XY geometry,
+        point data velocity, pressure, kind), each a hyperslab of the HDF5 datasets."""
+        fr = self.f["frames"]
+        nf, n = fr["position"].shape[0], fr["position"].shape[1]
+        prec = fr["position"].dtype.itemsize
+        h5 = self.path.name
+        times = fr["t"][:]
+
+        def slab(ds: str, i: int, shape3: bool) -> str:
+            if shape3:
+                sel = f"{i} 0 0 1 1 1 1 {n} 2"
+                return (f'<DataItem ItemType="HyperSlab" Dimensions="{n} 2">'
+                        f'<DataItem Dimensions="3 3" Format="XML">{sel}</DataItem>'
+                        f'<DataItem Dimensions="{nf} {n} 2" NumberType="Float" '
+                        f'Precision="{prec}" Format="HDF">{h5}:{ds}</DataItem></DataItem>')
+            sel = f"{i} 0 1 1 1 {n}"
+            return (f'<DataItem ItemType="HyperSlab" Dimensions="{n}">'
+                    f'<DataItem Dimensions="3 2" Format="XML">{sel}</DataItem>'
+                    f'<DataItem Dimensions="{nf} {n}" NumberType="Float" '
+                    f'Precision="{prec}" Format="HDF">{h5}:{ds}</DataItem></DataItem>')
+
+        grids = []
+        for i in range(nf):
+            grids.append(
+                f'<Grid Name="frame{i}" GridType="Uniform"><Time Value="{float(times[i])!r}"/>'
+                f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" '
+                f'NodesPerElement="1"/>'
+                f'<Geometry GeometryType="XY">{slab("/frames/position", i, True)}</Geometry>'
+                f'<Attribute Name="velocity" AttributeType="Vector" Center="Node">'
+                f'{slab("/frames/velocity", i, True)}</Attribute>'
+                f'<Attribute Name="pressure" AttributeType="Scalar" Center="Node">'
+                f'{slab("/frames/pressure", i, False)}</Attribute>'
+                f'<Attribute Name="kind" AttributeType="Scalar" Center="Node">'
+                f'<DataItem Dimensions="{n}" NumberType="Char" Format="HDF">'
+                f'{h5}:/particles/kind</DataItem></Attribute></Grid>')
+        text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain>'
+                '<Grid Name="particles" GridType="Collection" CollectionType="Temporal">'
+                + "\n".join(grids) + "</Grid></Domain></Xdmf>\n")
+        tmp = self.xdmf_path.with_suffix(".xmf.tmp")
+        tmp.write_text(text)
+        tmp.replace(self.xdmf_path)
 
     def close(self, **attrs: Any) -> None:
         self.flush(**attrs)

@@ -90,3 +90,23 @@ def test_plot_writes_png_for_tank_and_flume(tmp_path):
 def test_plot_of_a_missing_file_is_one_line(tmp_path, capsys):
     assert main(["plot", str(tmp_path / "none.h5")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_xdmf_sidecar_names_existing_datasets(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "x.h5"
+    assert main(["run", "hydrostatic", *TINY, "--out", str(out)]) == 0
+    root = ET.parse(tmp_path / "x.xmf").getroot()
+    grids = root.findall(".//Grid[@GridType='Uniform']")
+    with h5py.File(out) as f:
+        assert len(grids) == f["frames/t"].shape[0]
+        for item in root.iter("DataItem"):
+            if item.get("Format") != "HDF":
+                continue
+            name, ds = item.text.strip().split(":")
+            assert name == "x.h5"
+            dims = tuple(int(v) for v in item.get("Dimensions").split())
+            assert f[ds].shape == dims, (ds, f[ds].shape, dims)
+        times = [float(g.find("Time").get("Value")) for g in grids]
+        assert np.allclose(times, f["frames/t"][:])
