@@ -41,10 +41,17 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _resolve(args):
-    from jaxmps.scene import load_scene, parse_override
+    """The scene of ``args`` with its warnings printed, or None after a one-line error."""
+    from jaxmps.scene import SceneError, load_scene, parse_override
 
-    overrides = dict(parse_override(s) for s in args.sets)
-    return load_scene(args.scene, overrides)
+    try:
+        scene = load_scene(args.scene, dict(parse_override(s) for s in args.sets))
+    except SceneError as err:
+        print(f"jaxmps: error: {err}", file=sys.stderr)
+        return None
+    for w in scene.warnings:
+        print(f"jaxmps: warning: {w}", file=sys.stderr)
+    return scene
 
 
 def _progress(info: dict) -> None:
@@ -59,15 +66,9 @@ def _progress(info: dict) -> None:
 
 
 def _run(args) -> int:
-    from jaxmps.scene import SceneError
-
-    try:
-        scene = _resolve(args)
-    except SceneError as err:
-        print(f"jaxmps: error: {err}", file=sys.stderr)
+    scene = _resolve(args)
+    if scene is None:
         return 2
-    for w in scene.warnings:
-        print(f"jaxmps: warning: {w}", file=sys.stderr)
     out = Path(args.out) if args.out else Path(f"{scene.name}.h5")
     if out.exists() and not args.force:
         print(f"jaxmps: error: --out: {str(out)!r} exists (use --force to overwrite)",
@@ -124,15 +125,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:12s} {desc}")
         return 0
     if args.command == "show":
-        from jaxmps.scene import SceneError
-
-        try:
-            scene = _resolve(args)
-        except SceneError as err:
-            print(f"jaxmps: error: {err}", file=sys.stderr)
+        scene = _resolve(args)
+        if scene is None:
             return 2
-        for w in scene.warnings:
-            print(f"jaxmps: warning: {w}", file=sys.stderr)
         print(scene.to_toml(units=True), end="")
         return 0
     if args.command == "run":

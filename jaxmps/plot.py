@@ -6,24 +6,13 @@ Owns figure layout only; reads files written by :mod:`jaxmps.io`.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import h5py
 
-from jaxmps.scene import resolve
+from jaxmps.scene import from_toml
 
 __all__ = ["plot_file"]
-
-
-def _flatten(d, prefix=""):
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
@@ -36,7 +25,7 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
     path = Path(path)
     out = Path(out) if out is not None else path.with_suffix(".png")
     with h5py.File(path, "r") as f:
-        scene = resolve(_flatten(tomllib.loads(f.attrs["scene"])))
+        scene = from_toml(f.attrs["scene"])
         kind = f["particles/kind"][:]
         has_frames = f["frames/t"].shape[0] > 0
         if has_frames:

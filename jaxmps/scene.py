@@ -27,6 +27,7 @@ __all__ = [
     "Scene",
     "SceneError",
     "builtin_scenes",
+    "from_toml",
     "load_scene",
     "parse_override",
     "to_toml",
@@ -485,6 +486,15 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             warnings.append(f"{key}: {out[key]!r} m is not a whole number of spacings; the "
                             f"simulated value is {round(rows) * out['particles.spacing']:.6g} m")
     return Scene(out, tuple(warnings))
+
+
+def from_toml(text: str) -> Scene:
+    """Resolve a scene from TOML text (such as the ``scene`` attribute of an output file)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(f"scene: invalid TOML: {err}") from None
+    return resolve(_flatten(data))
 
 
 def builtin_scenes() -> dict[str, str]:

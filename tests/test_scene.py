@@ -4,26 +4,13 @@ name the key, the value and what is allowed."""
 import pytest
 
 from jaxmps import load_scene
-from jaxmps.scene import SCHEMA, SceneError, builtin_scenes, parse_override, resolve
+from jaxmps.scene import SCHEMA, SceneError, builtin_scenes, from_toml, parse_override
 
 
 def test_builtins_load_and_round_trip():
     for name in builtin_scenes():
         scene = load_scene(name)
-        import tomllib
-
-        again = resolve({k: v for k, v in _flatten(tomllib.loads(scene.to_toml())).items()})
-        assert dict(again.values) == dict(scene.values)
-
-
-def _flatten(d, prefix=""):
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
+        assert dict(from_toml(scene.to_toml()).values) == dict(scene.values)
 
 
 def test_seed_scene_matches_the_seed():
