@@ -32,9 +32,10 @@ from jaxmps.step import default_params, make_model  # noqa: E402
 def tank_for(n_target: int, l0: float = 0.01) -> dict:
     # fluid ~ (L/l0)(h/l0), walls ~ 4 (L + 2 H)/l0 with L = 2 h.
     h = l0 * np.sqrt(n_target / 2.0) * 0.93
+    # delta = 0.03 keeps delta c dt / l0 = 0.3 under the explicit limit at l0 = 0.01 m.
     return {"tank.length": round(2 * h, 3), "tank.depth": round(h, 3),
             "tank.height": round(1.1 * h, 3), "particles.spacing": l0, "probes.points": [],
-            "output.frame_interval": 0.0}
+            "output.frame_interval": 0.0, "physics.delta": 0.03}
 
 
 def timed_scan(fn, carry, steps):
