@@ -72,7 +72,6 @@ class Model:
     n0_n: float
     n0_lap: float
     count0: int
-    lap_coef_n: float  # 2d/(lambda0 n0) for re_n, 1/m^2
     lap_coef_lap: float  # 2d/(lambda0 n0) for re_lap, 1/m^2
     paddle: Paddle | None
 
@@ -347,5 +346,5 @@ def make_model(scene: Scene) -> Model:
         sample_every = scene["solver.chunk_steps"]
     return Model(scene=scene, particles=particles, plan=plan, dtype=dtype, dt=dt,
                  sample_every=sample_every, n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
-                 lap_coef_n=kn.lap_coef / l0**2, lap_coef_lap=kl.lap_coef / l0**2,
+                 lap_coef_lap=kl.lap_coef / l0**2,
                  paddle=paddle)
