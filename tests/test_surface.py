@@ -24,8 +24,10 @@ def test_initial_lattice_flags_only_top_row(small_tank_runner):
     walls = m.kind == Kind.WALL
     depth = m.scene["tank.depth"]
     assert not surf[walls & (z < depth - 2 * m.particles.l0)].any()
-    high = walls & (z > depth + 2 * m.particles.l0) & (m.particles.position[:, 0] > 0)
-    assert surf[high].any()
+    x, l0 = m.particles.position[:, 0], m.particles.l0
+    inner_layer = (x > -l0) & (x < m.particles.length + l0)  # the wall layer touching water
+    high = walls & (z > depth + 2 * l0) & inner_layer
+    assert high.sum() >= 2 and surf[high].all()
 
 
 def test_surface_count_stays_the_top_row_at_rest(small_tank_run, small_tank_scene):
