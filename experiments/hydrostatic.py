@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, write_json  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
-from jaxmps.geometry import Kind  # noqa: E402
+from jaxmps.geometry import Kind, column_top  # noqa: E402
 from jaxmps.simulate import Runner  # noqa: E402
 
 
@@ -40,10 +40,7 @@ def analyse(scene, runner, result, t_avg: float = 1.0, t_still: float = 2.0) -> 
     ratios, p_bot = [], []
     for k in np.nonzero(times >= t_avg)[0]:
         z = pos[k, :, 1]
-        zs_col = {}
-        for c, zz in zip(col[fluid], z[fluid], strict=True):
-            zs_col[c] = max(zs_col.get(c, -np.inf), zz)
-        zs = np.array([zs_col[c] for c in col[bottom]])
+        zs = column_top(col, z, fluid)[bottom]
         ref = rho * g * (zs - z[bottom])
         ratios.append(prs[k, bottom] / ref)
         p_bot.append(prs[k, bottom])

@@ -20,7 +20,7 @@ import numpy as np
 
 from jaxmps.scene import Scene
 
-__all__ = ["Kind", "Particles", "build", "KINDS_JSON"]
+__all__ = ["Kind", "Particles", "build", "column_top", "KINDS_JSON"]
 
 
 class Kind(enum.IntEnum):
@@ -58,6 +58,15 @@ class Particles:
     @property
     def n_fluid(self) -> int:
         return int((self.kind == Kind.FLUID).sum())
+
+
+def column_top(column: np.ndarray, z: np.ndarray, member: np.ndarray) -> np.ndarray:
+    """Per particle, the highest z (m) among ``member`` particles of its integer ``column``
+    (-inf for a column without members); shapes (N,)."""
+    col = column - column.min()
+    top = np.full(col.max() + 1, -np.inf)
+    np.maximum.at(top, col[member], z[member])
+    return top[col]
 
 
 def _block(nx: int, nz: int, x0: float, z0: float, l0: float) -> np.ndarray:

@@ -29,7 +29,7 @@ from jax import Array
 from jaxmps import gauges as gauges_mod
 from jaxmps import operators as ops
 from jaxmps.absorber import make_absorber
-from jaxmps.geometry import Kind, Particles, build
+from jaxmps.geometry import Kind, Particles, build, column_top
 from jaxmps.kernel import lattice_constants
 from jaxmps.neighbors import NeighborPlan, make_plan
 from jaxmps.pressure import cg_solve, make_operator, source
@@ -112,10 +112,7 @@ class Model:
         # Hydrostatic guess per column: rho g (top of the fluid column - z).
         l0 = self.particles.l0
         col = np.floor(p0[:, 0] / l0).astype(np.int64)
-        top = {}
-        for c, z in zip(col[fluid], p0[fluid, 1], strict=True):
-            top[c] = max(top.get(c, -np.inf), z)
-        zs = np.array([top.get(c, -np.inf) for c in col])
+        zs = column_top(col, p0[:, 1], fluid)
         ok = fluid & np.isfinite(zs)
         pressure[ok] = rho * g * (zs[ok] - p0[ok, 1])
         position = jnp.asarray(p0, self.dtype)
