@@ -28,6 +28,7 @@ __all__ = [
     "SceneError",
     "builtin_scenes",
     "from_toml",
+    "keys_markdown",
     "load_scene",
     "parse_override",
     "to_toml",
@@ -68,7 +69,7 @@ SCHEMA: dict[str, Key] = {
     k.name: k
     for k in [
         _k("type", str, "tank", "-", "scene type", choices=ALL),
-        _k("name", str, "custom", "-", "scene name (free text)"),
+        _k("name", str, "custom", "-", "scene name; the default output file is NAME.h5"),
         # time
         _k("time.duration", float, 1.0, "s", "simulated time", 0.0, 1e5, lo_open=True),
         _k("time.dt", float, 1e-3, "s", "time step", 0.0, 0.05, lo_open=True),
@@ -238,12 +239,27 @@ def _coerce(key: Key, value: Any) -> Any:
     return value
 
 
+SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.split(".")[0] for k in SCHEMA if "." in k))
+"""The TOML tables of a scene file (``[time]``, ``[particles]``, ...), in schema order."""
+
+
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Dotted keys of nested TOML tables; a table where a value belongs (or the reverse) is a
+    :class:`SceneError` naming the key."""
     out: dict[str, Any] = {}
     for k, v in d.items():
         name = f"{prefix}{k}"
         if isinstance(v, Mapping):
+            if name in SCHEMA:
+                raise SceneError(f"{name}: a table is not {_type_name(SCHEMA[name].type)} "
+                                 f"(write {name} = value)")
             out.update(_flatten(v, name + "."))
+        elif name in SECTIONS:
+            keys = ", ".join(n.split(".", 1)[1] for n in SCHEMA if n.startswith(name + "."))
+            what = "an array of tables" if isinstance(v, list) and v and all(
+                isinstance(x, Mapping) for x in v) else repr(v)
+            raise SceneError(f"{name}: {what} is not a table; expected a [{name}] table with "
+                             f"keys {keys}")
         else:
             out[name] = v
     return out
@@ -353,9 +369,38 @@ class Scene:
         return to_toml(self.values, units=units)
 
 
-def _check_geometry(v: dict[str, Any]) -> None:
+RULES: tuple[str, ...] = (
+    "particles.wall_layers + particles.dummy_layers >= the largest radius (physics.re_n, "
+    "physics.re_lap) in spacings; particles.wall_layers >= ceil(physics.re_n) - 1",
+    "every length and depth (and dam.width) >= 4 particles.spacing; tank.depth <= tank.height; "
+    "dam.width <= tank.length; dam.height <= tank.height; flume.height >= flume.depth + 2 "
+    "wave.height",
+    "gauges.x inside the water (0, length) and beyond the paddle's stroke; probes.points inside "
+    "the tank",
+    "absorber.length (derived: one wavelength) leaves at least one depth of flume before it",
+    "time.duration >= time.dt; gauges.interval >= time.dt; output.frame_interval = 0 or "
+    ">= time.dt, a whole multiple of gauges.interval when there are gauges or probes",
+    "time.dt <= 0.2 l0 / u_ref (u_ref: sqrt(g l0) still tank, sqrt(2 g dam.height) dam break, "
+    "2 (u_orbital + u_paddle) flume)",
+    "artificial viscosity: physics.delta physics.c time.dt / l0 <= 0.4; viscosity: physics.nu "
+    "time.dt / l0^2 <= lambda0 / (2 d) at physics.re_lap (forward-Euler bound)",
+    "waves: wave.height / L < 0.142 tanh(k h) (Miche) and wave.height / flume.depth < 0.78 "
+    "(McCowan)",
+    "name: not empty, no path separators",
+)
+"""Cross-key rules checked at load time (documentation: :func:`keys_markdown`)."""
+
+
+def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) -> None:
     t = v["type"]
     l0 = v["particles.spacing"]
+    name = v["name"]
+    if not name.strip() or any(ch in name for ch in "/\\\0") or name in (".", ".."):
+        raise SceneError(f"name: {name!r} is not usable as a file name (no path separators, "
+                         "not empty)")
+    if v["time.duration"] < v["time.dt"]:
+        raise SceneError(f"time.duration: {v['time.duration']!r} s is shorter than one step, "
+                         f"time.dt = {v['time.dt']!r} s")
     layers = v["particles.wall_layers"] + v["particles.dummy_layers"]
     need = math.ceil(max(v["physics.re_n"], v["physics.re_lap"]) - 1e-9)
     if layers < need:
@@ -389,6 +434,20 @@ def _check_geometry(v: dict[str, Any]) -> None:
     for x in v["gauges.x"]:
         if not 0.0 < x < length:
             raise SceneError(f"gauges.x: {x!r} m is outside the water (0, {length!r}) m")
+    if t == "flume" and v["gauges.x"]:
+        from jaxmps import wavetheory
+
+        case = wavetheory.describe(v["wave.height"], v["wave.period"],
+                                   max(round(depth / l0), 1) * l0, g=v["physics.g"])
+        if v["wavemaker.kind"] == "piston":
+            reach = 0.5 * case.stroke_piston + (abs(case.madsen_x2) if v["wave.order"] == 2
+                                                else 0.0)
+        else:
+            reach = 0.5 * wavetheory.flap_stroke(case)
+        for x in v["gauges.x"]:
+            if x <= reach:
+                raise SceneError(f"gauges.x: {x!r} m is within the paddle's stroke (its face "
+                                 f"reaches x = {reach:.3g} m); place gauges beyond it")
     for p in v["probes.points"]:
         if not (-l0 <= p[0] <= length + l0 and -l0 <= p[1] <= height):
             raise SceneError(f"probes.points: {p!r} is outside the tank [0, {length}] x "
@@ -417,7 +476,7 @@ def _check_geometry(v: dict[str, Any]) -> None:
         u_ref, what = 2.0 * (case.surface_orbital_velocity + paddle), "2 (u_orbital + u_paddle)"
     else:
         u_ref, what = math.sqrt(g * l0), "sqrt(g l0)"
-    dt_max = 0.2 * l0 / u_ref
+    dt_max = 0.2 * l0 / u_ref if u_ref > 0 else math.inf  # no gravity: nothing moves
     if v["time.dt"] > dt_max:
         raise SceneError(f"time.dt: {v['time.dt']!r} s is above the stability limit "
                          f"0.2 l0 / {what} = {dt_max:.3g} s for this scene")
@@ -428,14 +487,28 @@ def _check_geometry(v: dict[str, Any]) -> None:
         raise SceneError(f"physics.delta: {v['physics.delta']!r} gives delta c dt / l0 = "
                          f"{av_number:.3g}, above the explicit viscosity limit 0.4 (lower delta, "
                          "c or dt)")
+    # Explicit viscous term: forward Euler on the MPS Laplacian 2d/(lambda0 n0) sum w (u_j - u_i)
+    # is stable while nu dt / l0^2 <= lambda0 / (2 d) (its spectral radius is at most
+    # 4 d / (lambda0 l0^2) with sum w = n0).
+    from jaxmps.kernel import lattice_constants  # numpy only
+
+    lam = lattice_constants(v["physics.re_lap"]).lambda0
+    diff_number = v["physics.nu"] * v["time.dt"] / l0**2
+    if diff_number > lam / 4.0:
+        raise SceneError(f"physics.nu: {v['physics.nu']!r} m^2/s gives nu dt / l0^2 = "
+                         f"{diff_number:.3g}, above the explicit viscosity limit lambda0 / (2 d) "
+                         f"= {lam / 4.0:.3g} (lower nu or dt)")
     if t == "flume":
         if height < depth + 2 * v["wave.height"]:
             raise SceneError(f"flume.height: {height!r} m is below depth + 2 H = "
                              f"{depth + 2 * v['wave.height']:.3g} m (waves would overtop)")
         absorber_len = v["absorber.length"]
-        if absorber_len >= length - 1.0 * depth:
-            raise SceneError(f"absorber.length: {absorber_len!r} m leaves less than one depth of "
-                             f"flume before it (flume.length = {length!r} m)")
+        if v["absorber.kind"] != "none" and absorber_len >= length - 1.0 * depth:
+            given = (f"0 (derived: one wavelength = {absorber_len!r} m)"
+                     if "absorber.length" in derived else f"{absorber_len!r} m")
+            raise SceneError(f"absorber.length: {given} leaves less than one depth of flume "
+                             f"before it (flume.length = {length!r} m, flume.depth = {depth!r} m)"
+                             "; shorten the absorber or lengthen the flume")
 
 
 def resolve(values: Mapping[str, Any]) -> Scene:
@@ -448,6 +521,7 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         if name not in SCHEMA or scene_type not in SCHEMA[name].types:
             raise _unknown(name, scene_type)
     out: dict[str, Any] = {}
+    derived: set[str] = set()
     for name, key in SCHEMA.items():
         if scene_type not in key.types:
             continue
@@ -456,15 +530,22 @@ def resolve(values: Mapping[str, Any]) -> Scene:
     if scene_type == "flume":
         from jaxmps import wavetheory  # numpy only
 
+        if out["physics.g"] <= 0.0:
+            raise SceneError(f"physics.g: {out['physics.g']!r} m/s^2: a flume needs gravity > 0 "
+                             "(waves)")
         case = wavetheory.describe(out["wave.height"], out["wave.period"], out["flume.depth"],
                                    g=out["physics.g"])
         try:
             wavetheory.check_breaking(case)
         except ValueError as err:
-            raise SceneError(f"wave.height: {out['wave.height']!r} m: {err}") from None
+            h_max = min(case.miche_limit * case.L, wavetheory.MCCOWAN_LIMIT * case.depth)
+            raise SceneError(f"wave.height: {out['wave.height']!r} m: {err}; allowed: wave.height "
+                             f"< {h_max:.4g} m at wave.period = {out['wave.period']!r} s, "
+                             f"flume.depth = {out['flume.depth']!r} m") from None
         if out["absorber.length"] == 0.0 and out["absorber.kind"] != "none":
             out["absorber.length"] = round(float(case.L), 3)
-    _check_geometry(out)
+            derived.add("absorber.length")
+    _check_geometry(out, frozenset(derived))
     warnings: list[str] = []
     if scene_type == "flume":
         warnings += [f"wave: {msg}" for msg in wavetheory.validity(case)]
@@ -478,6 +559,11 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             if x > x_abs:
                 warnings.append(f"gauges.x: {x!r} m lies inside the absorber (x > {x_abs:g} m): "
                                 "it records damped waves")
+    fi = out["output.frame_interval"]
+    if fi > out["time.duration"]:
+        warnings.append(f"output.frame_interval: {fi!r} s is longer than time.duration = "
+                        f"{out['time.duration']!r} s: only the initial frame is saved, and the "
+                        "run is one chunk (one checkpoint, at the end)")
     depth_key = {"flume": "flume.depth", "tank": "tank.depth", "dam_break": "dam.height"}
     for key in (depth_key[scene_type], "flume.length" if scene_type == "flume" else
                 "tank.length"):
@@ -493,7 +579,7 @@ def from_toml(text: str) -> Scene:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise SceneError(f"scene: invalid TOML: {err}") from None
+        raise SceneError(f"scene: invalid TOML: {_one_line(str(err))}") from None
     return resolve(_flatten(data))
 
 
@@ -514,15 +600,27 @@ def _read_source(name_or_path: str | Path) -> dict[str, Any]:
         text = resources.files("jaxmps.scenes").joinpath(f"{s}.toml").read_text()
     else:
         p = Path(s)
+        if p.is_dir():
+            raise SceneError(f"scene: {s!r} is a directory, not a scene file")
         if not p.is_file():
             names = ", ".join(builtin_scenes())
             raise SceneError(f"scene: {s!r} is neither a built-in scene ({names}) nor a file")
-        text = p.read_text()
+        try:
+            text = p.read_text(encoding="utf-8")
+        except UnicodeDecodeError as err:
+            raise SceneError(f"scene {s!r}: not UTF-8 text (byte {err.start}); a scene file is "
+                             "TOML") from None
+        except OSError as err:
+            raise SceneError(f"scene {s!r}: cannot be read: {err.strerror}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise SceneError(f"scene {s!r}: invalid TOML: {err}") from None
+        raise SceneError(f"scene {s!r}: invalid TOML: {_one_line(str(err))}") from None
     return _flatten(data)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
 
 
 def load_scene(name_or_path: str | Path = "default",
@@ -533,7 +631,7 @@ def load_scene(name_or_path: str | Path = "default",
     """
     values = _read_source(name_or_path)
     for k, v in (overrides or {}).items():
-        values[k] = v
+        values.update(_flatten({k: v}))  # an inline table sets its keys
     return resolve(values)
 
 
@@ -564,4 +662,46 @@ def to_toml(values: Mapping[str, Any], units: bool = False) -> str:
             sections.setdefault(sec, []).append(line)
     for sec, body in sections.items():
         lines += ["", f"[{sec}]", *body]
+    return "\n".join(lines) + "\n"
+
+
+def _fmt_number(x: float) -> str:
+    return f"{x:g}"
+
+
+def _allowed(key: Key) -> str:
+    """What a key accepts, in words (the Markdown table's 'allowed' column)."""
+    if key.choices is not None:
+        return ", ".join(f"`{_toml_value(c)}`" for c in key.choices)
+    if key.type is bool:
+        return "`true`, `false`"
+    if key.type is str:
+        return "text"
+    if key.type is list:
+        return "list of [x, z] points" if key.item_type is list else "list of numbers"
+    if key.lo is None and key.hi is None:
+        return "any"
+    left = "(" if key.lo_open else "["
+    lo = "-inf" if key.lo is None else _fmt_number(key.lo)
+    hi = "inf" if key.hi is None else _fmt_number(key.hi)
+    kind = "integer in " if key.type is int else ""
+    return f"{kind}{left}{lo}, {hi}]"
+
+
+def keys_markdown() -> str:
+    """Every scene key as a Markdown table (key, unit, default, allowed, scene types, meaning),
+    followed by the cross-key rules; generated from :data:`SCHEMA` and :data:`RULES` (the README
+    holds this text verbatim, and a test keeps them equal)."""
+
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
+    lines = ["| key | unit | default | allowed | scenes | meaning |",
+             "|---|---|---|---|---|---|"]
+    for key in SCHEMA.values():
+        scenes = "all" if key.types == ALL else ", ".join(key.types)
+        lines.append(f"| `{key.name}` | {cell(key.unit)} | `{cell(_toml_value(key.default))}` | "
+                     f"{cell(_allowed(key))} | {scenes} | {cell(key.doc)} |")
+    lines += ["", "Checked across keys at load time:", ""]
+    lines += [f"- {cell(rule)}" for rule in RULES]
     return "\n".join(lines) + "\n"
