@@ -1,22 +1,29 @@
 """Driver: chunks of jitted ``lax.scan`` with neighbour-list overflow handling, error checks,
-progress and incremental output.
+progress, incremental output with a checkpoint after every chunk, and resuming from it.
 
-Owns everything between chunks (I/O, progress, re-allocation, error reporting); the physics is
-the step of :mod:`jaxmps.step`, unchanged. A chunk is a nested scan: the outer scan over gauge
-samples, the inner one over the ``sample_every`` steps between samples. When frames are saved,
-one chunk spans one frame interval (rounded to whole gauge samples).
+Owns everything between chunks (I/O, progress, re-allocation, error reporting, checkpoints); the
+physics is the step of :mod:`jaxmps.step`, unchanged. A chunk is a nested scan: the outer scan
+over gauge samples, the inner one over the ``sample_every`` steps between samples. When frames
+are saved, one chunk spans one frame interval (rounded to whole gauge samples). Chunks are laid
+out from step 0, so a run resumed from a chunk's end continues on the same chunk boundaries.
 
 After each chunk the driver checks the neighbour list's overflow flag (neighbour capacity or
 cell capacity); on overflow it re-allocates from the end-of-chunk positions, with more room on
 each retry, and re-runs the chunk from its start, so an overflow never changes the result.
 Non-finite values or particles leaving the domain raise :class:`SimulationError` naming the
 step, the time and the number of particles affected.
+
+With an output file, the end of every chunk is a checkpoint (:mod:`jaxmps.io`): the state, the
+neighbour list and the traced parameters. :func:`resume` continues a killed or interrupted run
+from it; since the neighbour list is restored as it was (not re-allocated), the continued run
+computes exactly what the uninterrupted one would have.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
@@ -26,12 +33,14 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax_md import partition
 
-from jaxmps.scene import Scene
+from jaxmps.io import STATE_FIELDS, Checkpoint
+from jaxmps.scene import Scene, from_toml, to_toml
 from jaxmps.state import Params, State
 from jaxmps.step import Model, default_params, make_model
 
-__all__ = ["SimulationError", "RunResult", "Runner", "simulate"]
+__all__ = ["SimulationError", "RunResult", "Runner", "resume", "runner_for", "simulate"]
 
 
 class SimulationError(RuntimeError):
@@ -81,9 +90,40 @@ class Runner:
         self._chunk = jax.jit(partial(_chunk, m.make_step(), m.make_sample()),
                               static_argnames=("n_samples", "inner_steps"))
         self._sample = jax.jit(m.make_sample())
+        self._cell_list_fn = None
 
     def _run_chunk(self, state, params, nbrs, n_samples, inner_steps):
         return self._chunk(state, params, nbrs, n_samples=n_samples, inner_steps=inner_steps)
+
+    def allocate(self, position, extra_capacity: int = 0):
+        """A neighbour list for ``position`` (N, 2) m (not jittable).
+
+        jax-md makes new cell-list functions at every allocation, and they are static fields of
+        the list: each allocation would be a new jit cache key and recompile the chunk. The
+        functions depend only on the plan, so every allocation of this runner shares the first.
+        """
+        nbrs = self.model.plan.allocate(position, extra_capacity=extra_capacity)
+        if self._cell_list_fn is None:
+            self._cell_list_fn = nbrs.cell_list_fn
+        return nbrs.set(cell_list_fn=self._cell_list_fn)
+
+    def restore_neighbors(self, checkpoint: Checkpoint):
+        """The neighbour list saved in ``checkpoint``, exactly as it was (pairs, their order,
+        reference positions, capacities), so the next rebuilds fall on the same steps."""
+        nbrs = self.allocate(jnp.asarray(checkpoint.state["position"]))
+        return nbrs.set(idx=jnp.asarray(checkpoint.neighbors_idx, jnp.int32),
+                        reference_position=jnp.asarray(checkpoint.neighbors_reference),
+                        max_occupancy=int(checkpoint.neighbors_idx.shape[1]),
+                        cell_list_capacity=checkpoint.cell_capacity,
+                        error=partition.PartitionError(jnp.zeros((), jnp.uint8)))
+
+    def diagnostic_dtypes(self) -> dict[str, np.dtype]:
+        """Per-step diagnostic names and dtypes (from an abstract evaluation of one step)."""
+        m = self.model
+        params = default_params(self.scene, m.dtype)
+        state = m.initial_state(params)
+        out = jax.eval_shape(m.make_step(), state, params, self.allocate(state.position))[2]
+        return {k: np.dtype(v.dtype) for k, v in vars(out).items() if k != "n_bad"}
 
     def run(
         self,
@@ -96,12 +136,36 @@ class Runner:
         initial_capacity: int | None = None,
         state: State | None = None,
         max_retries: int = 8,
+        resume: Checkpoint | None = None,
+        wall_offset: float = 0.0,
     ) -> RunResult:
-        """Run the scene from rest (or from ``state``) for ``duration`` s (default the scene's)."""
+        """Run the scene from rest (or from ``state``) until ``duration`` s (default the
+        scene's), or continue from a ``resume`` checkpoint.
+
+        ``duration`` is the end time: a run from ``state`` at time t covers duration - t. With
+        ``resume`` the state, neighbour list, parameters (unless ``params`` is given) and gauge
+        offsets come from the checkpoint, nothing is written for its time (the file holds it),
+        and the result holds only the continuation. ``writer`` (:class:`jaxmps.io.Writer`)
+        receives every chunk and a checkpoint after it; ``wall_offset`` s is the wall time
+        recorded before (checkpoints store the total). ``progress`` is called after every chunk
+        with time, duration (s), steps, start_step, end_step, wall (s, this call),
+        fraction and cg_iterations (the chunk's mean).
+        """
         m, sc = self.model, self.scene
+        if resume is not None:
+            state = State(**{k: jnp.asarray(v) for k, v in resume.state.items()})
+            if state.position.shape != (m.n, 2) or state.position.dtype != m.dtype:
+                raise ValueError(f"checkpoint: position {state.position.shape} "
+                                 f"{state.position.dtype} does not fit the scene's "
+                                 f"({m.n}, 2) {jnp.dtype(m.dtype)}")
+            if params is None:
+                params = Params(**{k: jnp.asarray(v, m.dtype) for k, v in resume.params.items()})
         params = params if params is not None else default_params(sc, m.dtype)
         state = state if state is not None else m.initial_state(params)
-        nbrs = m.plan.allocate(state.position)
+        if resume is not None:
+            nbrs = self.restore_neighbors(resume)
+        else:
+            nbrs = self.allocate(state.position)
         if initial_capacity is not None:
             # Deliberately too small (tests): the first update rebuilds and flags overflow.
             k = int(initial_capacity)
@@ -110,8 +174,9 @@ class Runner:
         dt = m.dt
         se = m.sample_every
         duration = sc["time.duration"] if duration is None else duration
+        start_step = int(state.step)
         t_start = float(state.time)
-        total_steps = max(1, int(round((duration - t_start) / dt)))
+        total_steps = max(1, int(round(duration / dt)) - start_step)
         # Whole gauge samples in chunks, then the remaining steps as one short sample.
         n_samples_total, remainder = divmod(total_steps, se)
         fi = sc["output.frame_interval"]
@@ -120,13 +185,26 @@ class Runner:
             chunk_samples = max(1, int(round(fi / (se * dt))))
         else:
             chunk_samples = max(1, int(math.ceil(sc["solver.chunk_steps"] / se)))
-        raw0 = self._sample(state)
-        raw0 = {k: np.asarray(v) for k, v in raw0.items()}
-        g_t, g_eta, p_t, p_p = [np.array([t_start])], [], [np.array([t_start])], []
-        if "gauges" in raw0:
-            g_eta.append(np.zeros((1, raw0["gauges"].shape[0])))
-        if "probes" in raw0:
-            p_p.append(raw0["probes"][None])
+        if resume is not None and start_step % (chunk_samples * se):
+            raise ValueError(f"checkpoint at step {start_step} is not on the scene's chunk grid "
+                             f"({chunk_samples * se} steps)")
+        if resume is not None:
+            raw0: dict[str, np.ndarray] = {}
+            if resume.gauge_raw0 is not None:
+                raw0["gauges"] = np.asarray(resume.gauge_raw0)
+        else:
+            raw0 = {k: np.asarray(v) for k, v in self._sample(state).items()}
+        g_t: list[np.ndarray] = []
+        g_eta: list[np.ndarray] = []
+        p_t: list[np.ndarray] = []
+        p_p: list[np.ndarray] = []
+        if resume is None:
+            if "gauges" in raw0:
+                g_t.append(np.array([t_start]))
+                g_eta.append(np.zeros((1, raw0["gauges"].shape[0])))
+            if "probes" in raw0:
+                p_t.append(np.array([t_start]))
+                p_p.append(raw0["probes"][None])
         diags: dict[str, list[np.ndarray]] = {}
         frames: list = []
 
@@ -139,14 +217,16 @@ class Runner:
             if writer is not None:
                 writer.frame(t, pos, vel, pr)
 
-        if frames_on:
-            save_frame(state)
-        if writer is not None:
-            if "gauges" in raw0:
-                writer.gauges(g_t[0], g_eta[0])
-            if "probes" in raw0:
-                writer.probes(p_t[0], p_p[0])
-            writer.flush()
+        if resume is None:
+            if frames_on:
+                save_frame(state)
+            if writer is not None:
+                if "gauges" in raw0:
+                    writer.gauge_raw0(raw0["gauges"])
+                    writer.gauges(g_t[0], g_eta[0])
+                if "probes" in raw0:
+                    writer.probes(p_t[0], p_p[0])
+                writer.flush()
 
         t0 = time.perf_counter()
         done = 0
@@ -167,11 +247,10 @@ class Runner:
                         f"neighbour list still overflows after {max_retries} re-allocations at "
                         f"t = {float(start_state.time):.4f} s")
                 reallocations += 1
-                end = m.plan.allocate(new_state.position, extra_capacity=2 * attempt)
-                fresh = m.plan.allocate(start_state.position, extra_capacity=2 * attempt)
+                end = self.allocate(new_state.position, extra_capacity=2 * attempt)
+                fresh = self.allocate(start_state.position, extra_capacity=2 * attempt)
                 extra = max(0, end.max_occupancy - fresh.max_occupancy) + 2 * (attempt + 1)
-                start_nbrs = m.plan.allocate(start_state.position,
-                                             extra_capacity=extra)
+                start_nbrs = self.allocate(start_state.position, extra_capacity=extra)
             state, nbrs = new_state, new_nbrs
             d = {k: np.asarray(v).reshape(-1) for k, v in vars(d).items()}
             bad = d.pop("n_bad")
@@ -201,11 +280,15 @@ class Runner:
             wall = time.perf_counter() - t0
             if writer is not None:
                 writer.diagnostics(d)
-                writer.flush(n_steps=int(state.step), wall_time_s=wall)
+                writer.checkpoint({k: np.asarray(getattr(state, k)) for k in STATE_FIELDS},
+                                  np.asarray(nbrs.idx), np.asarray(nbrs.reference_position),
+                                  nbrs.cell_list_capacity, wall_offset + wall)
             if progress is not None:
+                steps = int(state.step)
                 progress({"time": float(state.time), "duration": duration,
-                          "steps": int(state.step), "wall": wall,
-                          "fraction": min(1.0, done * se / total_steps),
+                          "steps": steps, "start_step": start_step,
+                          "end_step": start_step + total_steps, "wall": wall,
+                          "fraction": min(1.0, (steps - start_step) / total_steps),
                           "cg_iterations": float(d["cg_iterations"].mean())})
         wall = time.perf_counter() - t0
         diag = {k: np.concatenate(v) if v else np.zeros(0) for k, v in diags.items()}
@@ -220,16 +303,40 @@ class Runner:
             frames=frames)
 
 
+_RUNNERS: OrderedDict[tuple[str, bool], Runner] = OrderedDict()
+_RUNNERS_KEPT = 4
+
+
+def runner_for(scene: Scene) -> Runner:
+    """A compiled :class:`Runner` for ``scene``, shared with earlier calls for the same scene.
+
+    Scenes that differ only in ``time.duration`` or ``name`` share one (neither is part of the
+    compiled model; pass ``duration`` to :meth:`Runner.run`). The last few are kept.
+    """
+    static = {k: v for k, v in scene.values.items() if k not in ("time.duration", "name")}
+    key = (to_toml(static), bool(jax.config.jax_enable_x64))
+    runner = _RUNNERS.pop(key, None)
+    if runner is None:
+        runner = Runner(scene)
+    _RUNNERS[key] = runner
+    while len(_RUNNERS) > _RUNNERS_KEPT:
+        _RUNNERS.popitem(last=False)
+    return runner
+
+
 def simulate(scene: Scene, params: Params | None = None, out: str | Path | None = None,
              progress: Callable[[dict[str, Any]], None] | None = None,
              keep_frames: bool = False) -> RunResult:
-    """Run ``scene`` once; write the HDF5 layout of :mod:`jaxmps.io` to ``out`` if given."""
+    """Run ``scene`` once; write the HDF5 layout of :mod:`jaxmps.io` to ``out`` if given (an
+    existing file is replaced). If the run stops early (an error, Ctrl-C) the file keeps every
+    finished chunk and a checkpoint: :func:`resume` continues it."""
     from jaxmps import __version__
     from jaxmps.geometry import KINDS_JSON
     from jaxmps.io import Writer
 
-    runner = Runner(scene)
+    runner = runner_for(scene)
     m = runner.model
+    params = params if params is not None else default_params(scene, m.dtype)
     writer = None
     if out is not None:
         attrs = {"jaxmps_version": __version__, "jax_version": jax.__version__,
@@ -239,13 +346,63 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
                         gauge_x=np.asarray(scene["gauges.x"]) if scene.has_gauges else None,
                         probe_points=np.asarray(scene["probes.points"])
                         if scene.has_probes else None,
-                        dtype=np.float64 if m.dtype == jnp.float64 else np.float32)
+                        dtype=np.dtype(m.dtype), diagnostics=runner.diagnostic_dtypes(),
+                        params={"delta": np.asarray(params.delta),
+                                "stroke_gain": np.asarray(params.stroke_gain)})
     try:
-        result = runner.run(params, writer=writer, progress=progress, keep_frames=keep_frames)
+        result = runner.run(params, duration=scene["time.duration"], writer=writer,
+                            progress=progress, keep_frames=keep_frames)
     except BaseException:
         if writer is not None:
-            writer.close()  # everything written so far stays readable
+            writer.close()  # everything written so far stays readable, with its checkpoint
         raise
     if writer is not None:
         writer.close(n_steps=result.n_steps, wall_time_s=result.wall_time_s, complete=True)
     return result
+
+
+def resume(path: str | Path,
+           progress: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
+    """Continue the run in ``path`` from its latest checkpoint to the end of its scene.
+
+    The scene and parameters are the file's own. Raises :class:`jaxmps.io.OutputError` if the
+    file is missing, complete, has no checkpoint or is being written; the file is not touched
+    before these checks pass. Returns the whole run as read back from the file (gauges,
+    probes, diagnostics from t = 0), with the final state, the total step count and the total
+    wall time (s); ``reallocations`` and ``capacity`` are those of the continuation.
+    """
+    from jaxmps.io import OutputError, Writer, inspect, open_read, valid_lengths
+
+    info = inspect(path)
+    if info.complete:
+        raise OutputError(f"{str(path)!r} holds a complete run; nothing to resume")
+    if info.checkpoint_step is None:
+        raise OutputError(f"{str(path)!r} has no checkpoint (stopped before its first chunk "
+                          "ended); start it again with --force")
+    scene = from_toml(info.scene_toml)
+    runner = runner_for(scene)
+    writer, ck = Writer.resume(path)
+    try:
+        part = runner.run(duration=scene["time.duration"], writer=writer, progress=progress,
+                          resume=ck, wall_offset=ck.wall_time_s)
+    except BaseException:
+        writer.close()
+        raise
+    wall = ck.wall_time_s + part.wall_time_s
+    writer.close(n_steps=part.n_steps, wall_time_s=wall, complete=True)
+    with open_read(path) as f:
+        n = valid_lengths(f)
+
+        def series(name: str, cols: int) -> tuple[np.ndarray, np.ndarray]:
+            if name not in f:
+                return np.zeros(0), np.zeros((0, cols))
+            data = "eta" if name == "gauges" else "pressure"
+            return f[f"{name}/t"][: n[name]], f[f"{name}/{data}"][: n[name]]
+
+        g_t, g_eta = series("gauges", 0)
+        p_t, p_p = series("probes", 0)
+        diag = {k: v[: n["diagnostics"]] for k, v in f["diagnostics"].items()}
+    return RunResult(gauge_t=g_t, gauge_eta=g_eta, gauge_raw0=part.gauge_raw0, probe_t=p_t,
+                     probe_pressure=p_p, diagnostics=diag, state=part.state,
+                     n_steps=part.n_steps, wall_time_s=wall, n_particles=part.n_particles,
+                     reallocations=part.reallocations, capacity=part.capacity)
