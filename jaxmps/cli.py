@@ -1,7 +1,13 @@
-"""Command line: ``jaxmps run``, ``jaxmps scenes``, ``jaxmps show``.
+"""Command line: ``jaxmps run``, ``jaxmps scenes``, ``jaxmps show``, ``jaxmps plot``.
 
-Owns argument parsing, error reporting at the edge (one line, exit status 2, before any file is
-created) and the end-of-run summary; the work is done by :mod:`jaxmps.simulate`.
+Owns argument parsing, error reporting at the edge (one line on stderr, exit status 2, before
+any file is created or changed), the progress bar and the end-of-run summary; the work is done
+by :mod:`jaxmps.simulate`. Exit status: 0 success, 1 a simulation that failed (blew up), 2 bad
+input or misuse, 130 interrupted (Ctrl-C; the file keeps a checkpoint to ``--resume`` from).
+
+Each subcommand is an ``_add_<name>(subparsers)`` function that declares its arguments and sets
+``func``, the function that runs it; adding a subcommand is one more such function in
+:data:`SUBCOMMANDS`.
 """
 
 from __future__ import annotations
@@ -9,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 __all__ = ["main"]
 
@@ -19,133 +26,312 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def _fail(message: str) -> int:
+    """Print one error line (newlines folded) and return exit status 2."""
+    print(f"jaxmps: error: {' '.join(str(message).split())}", file=sys.stderr)
+    return 2
+
+
+def _add_run(sub) -> None:
+    r = sub.add_parser("run", help="run a scene (or --resume a stopped run)")
+    r.add_argument("scene", nargs="?", default=None,
+                   help="built-in scene name or TOML file (default: 'default', a coarse stokes2 "
+                        "flume; with --resume: the file's scene)")
+    r.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene key; the value is a TOML value")
+    r.add_argument("--out", default=None, help="HDF5 output file (default: NAME.h5)")
+    r.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    r.add_argument("--resume", action="store_true",
+                   help="continue the stopped run in --out (or NAME.h5) from its last checkpoint")
+    r.add_argument("--quiet", action="store_true",
+                   help="no progress bar and no summary (warnings and errors still on stderr)")
+    r.set_defaults(func=_run)
+
+
+def _add_scenes(sub) -> None:
+    s = sub.add_parser("scenes", help="list the built-in scenes")
+    s.set_defaults(func=_scenes)
+
+
+def _add_show(sub) -> None:
+    s = sub.add_parser("show", help="print the fully resolved scene as TOML with units, or "
+                                    "--keys: every scene key as a Markdown table")
+    s.add_argument("scene", nargs="?", default="default")
+    s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    s.add_argument("--keys", action="store_true",
+                   help="print the table of all scene keys (unit, default, allowed, meaning)")
+    s.set_defaults(func=_show)
+
+
+def _add_plot(sub) -> None:
+    p = sub.add_parser("plot", help="PNG of a run: gauges against theory, particle snapshot")
+    p.add_argument("file", help="HDF5 file written by jaxmps run")
+    p.add_argument("--out", default=None, help="PNG path (default: FILE.png)")
+    p.set_defaults(func=_plot)
+
+
+SUBCOMMANDS = [_add_run, _add_scenes, _add_show, _add_plot]
+"""Subcommand declarations, in help order."""
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="jaxmps", description="Differentiable MPS numerical wave flume.")
     sub = p.add_subparsers(dest="command")
-    r = sub.add_parser("run", help="run a scene")
-    r.add_argument("scene", nargs="?", default="default",
-                   help="built-in scene name or TOML file (default: a coarse stokes2 flume)")
-    r.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key; the value is a TOML value")
-    r.add_argument("--out", default=None, help="HDF5 output file (default: SCENE.h5)")
-    r.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    r.add_argument("--quiet", action="store_true", help="no progress, only errors")
-    sub.add_parser("scenes", help="list the built-in scenes")
-    pl = sub.add_parser("plot", help="PNG of a run: gauges against theory, particle snapshot")
-    pl.add_argument("file", help="HDF5 file written by jaxmps run")
-    pl.add_argument("--out", default=None, help="PNG path (default: FILE.png)")
-    s = sub.add_parser("show", help="print the fully resolved scene as TOML with units")
-    s.add_argument("scene", nargs="?", default="default")
-    s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    for add in SUBCOMMANDS:
+        add(sub)
     return p
 
 
-def _resolve(args):
-    """The scene of ``args`` with its warnings printed, or None after a one-line error."""
+def _load(scene_arg: str, sets: list[str]):
+    """(scene, None) or (None, exit status) after a one-line error; warnings are the caller's
+    to print, once every check has passed."""
     from jaxmps.scene import SceneError, load_scene, parse_override
 
     try:
-        scene = load_scene(args.scene, dict(parse_override(s) for s in args.sets))
+        overrides: dict[str, Any] = {}
+        for text in sets:
+            key, value = parse_override(text)
+            overrides[key] = value
+        return load_scene(scene_arg, overrides), None
     except SceneError as err:
-        print(f"jaxmps: error: {err}", file=sys.stderr)
-        return None
+        return None, _fail(err)
+
+
+def _warn(scene) -> None:
     for w in scene.warnings:
         print(f"jaxmps: warning: {w}", file=sys.stderr)
-    return scene
 
 
-def _progress(info: dict) -> None:
-    frac = info["fraction"]
-    wall = info["wall"]
-    eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
-    bar = "#" * int(30 * frac)
-    sps = info["steps"] / wall if wall > 0 else 0.0
-    print(f"\r[{bar:<30}] t = {info['time']:.3f}/{info['duration']:.3f} s  "
-          f"{sps:,.0f} steps/s  CG {info['cg_iterations']:.1f}  ETA {eta:,.0f} s ",
-          end="", file=sys.stderr, flush=True)
+class _Progress:
+    """tqdm bar on stderr: steps, simulated time, steps/s, ETA and the CG iterations."""
+
+    def __init__(self, name: str, duration: float, total: int, start: int = 0):
+        from tqdm import tqdm
+
+        self.duration = duration
+        self.bar = tqdm(total=total, initial=start, desc=name, unit=" steps", file=sys.stderr,
+                        dynamic_ncols=True, mininterval=0.0,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} steps"
+                                   " [{elapsed}<{remaining}, {rate_fmt}]{postfix}")
+        self.bar.set_postfix_str("compiling")
+
+    def __call__(self, info: dict[str, Any]) -> None:
+        self.bar.total = info["end_step"]
+        self.bar.set_postfix_str(f"t = {info['time']:.3f}/{info['duration']:.3f} s, "
+                                 f"CG {info['cg_iterations']:.1f}", refresh=False)
+        self.bar.update(info["steps"] - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _output_problem(out: Path, force: bool) -> str | None:
+    """Why ``out`` cannot be written (one line), or None."""
+    from jaxmps.io import writer_alive
+
+    if out.suffix == ".xmf":
+        return f"--out: {str(out)!r} is the name of its own XDMF sidecar; use a .h5 name"
+    if out.is_dir():
+        return f"--out: {str(out)!r} is a directory"
+    if not out.parent.exists():
+        return f"--out: directory {str(out.parent)!r} does not exist"
+    if out.exists() and not force:
+        return f"--out: {str(out)!r} exists (use --force to overwrite, --resume to continue it)"
+    if out.exists() and writer_alive(out):
+        return f"--out: {str(out)!r} is being written by another process"
+    return None
 
 
 def _run(args) -> int:
-    scene = _resolve(args)
+    if args.resume:
+        return _resume(args)
+    scene, status = _load(args.scene or "default", args.sets)
     if scene is None:
-        return 2
+        return status
     out = Path(args.out) if args.out else Path(f"{scene.name}.h5")
-    if out.exists() and not args.force:
-        print(f"jaxmps: error: --out: {str(out)!r} exists (use --force to overwrite)",
-              file=sys.stderr)
-        return 2
-    if out.parent and not out.parent.exists():
-        print(f"jaxmps: error: --out: directory {str(out.parent)!r} does not exist",
-              file=sys.stderr)
-        return 2
+    problem = _output_problem(out, args.force)
+    if problem:
+        return _fail(problem)
+    _warn(scene)
+    return _execute(args, scene, out, resume=False)
 
+
+def _resume(args) -> int:
+    """``run --resume``: every check before the file is touched, each a one-line error."""
+    from jaxmps.io import OutputError, inspect
+    from jaxmps.scene import SceneError, from_toml
+
+    if args.force:
+        return _fail("--resume continues a file and --force starts it again: give one of them")
+    if args.out:
+        out = Path(args.out)
+    elif args.scene:
+        scene, status = _load(args.scene, [])
+        if scene is None:
+            return status
+        out = Path(f"{scene.name}.h5")
+    else:
+        return _fail("--resume needs the run's file: --out FILE.h5 (or the SCENE it was run "
+                     "from)")
+    try:
+        info = inspect(out)
+    except OutputError as err:
+        return _fail(f"--resume: {err}")
+    if info.complete:
+        return _fail(f"--resume: {str(out)!r} holds a complete run ({info.n_steps} steps); "
+                     "nothing to resume")
+    if info.checkpoint_step is None:
+        return _fail(f"--resume: {str(out)!r} has no checkpoint (it stopped before its first "
+                     "chunk ended); start it again with --force")
+    try:
+        stored = from_toml(info.scene_toml)
+    except SceneError as err:
+        return _fail(f"--resume: the scene stored in {str(out)!r} is not valid: {err}")
+    if args.scene is not None or args.sets:
+        given, status = _load(args.scene, args.sets) if args.scene else _with_sets(stored,
+                                                                                 args.sets)
+        if given is None:
+            return status
+        diff = [k for k in sorted(set(given.values) | set(stored.values))
+                if given.values.get(k) != stored.values.get(k)]
+        if diff:
+            k = diff[0]
+            return _fail(f"--resume: {k} = {given.values.get(k)!r} differs from the scene stored "
+                         f"in {str(out)!r} ({k} = {stored.values.get(k)!r}); a resumed run keeps "
+                         "its file's scene")
+    _warn(stored)
+    return _execute(args, stored, out, resume=True, start=info.checkpoint_step,
+                    start_time=info.checkpoint_time)
+
+
+def _with_sets(scene, sets: list[str]):
+    """The stored scene with ``--set`` overrides applied, or (None, status)."""
+    from jaxmps.scene import SceneError, parse_override, resolve
+
+    try:
+        values = dict(scene.values)
+        for text in sets:
+            key, value = parse_override(text)
+            values[key] = value
+        return resolve(values), None
+    except SceneError as err:
+        return None, _fail(err)
+
+
+def _execute(args, scene, out: Path, resume: bool, start: int = 0,
+             start_time: float | None = None) -> int:
     import jax
     import numpy as np
 
+    from jaxmps.io import OutputError
     from jaxmps.simulate import SimulationError, simulate
+    from jaxmps.simulate import resume as resume_run
 
     if scene["solver.dtype"] == "float64":
         jax.config.update("jax_enable_x64", True)
-
+    bar = None
+    if not args.quiet:
+        bar = _Progress(scene.name, scene["time.duration"], scene.n_steps, start)
     try:
-        result = simulate(scene, out=out, progress=None if args.quiet else _progress)
+        if resume:
+            result = resume_run(out, progress=bar)
+        else:
+            result = simulate(scene, out=out, progress=bar)
+    except OutputError as err:
+        if bar is not None:
+            bar.close()
+        return _fail(err)
     except SimulationError as err:
-        if not args.quiet:
-            print(file=sys.stderr)
+        if bar is not None:
+            bar.close()
         print(f"jaxmps: simulation failed: {err}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print(f"jaxmps: interrupted; {out} keeps every finished chunk: continue with "
+              f"`jaxmps run --resume --out {out}`", file=sys.stderr)
+        return 130
+    if bar is not None:
+        bar.close()
     if args.quiet:
         return 0
-    print(file=sys.stderr)
     d = result.diagnostics
     pps = result.n_particles * result.n_steps / max(result.wall_time_s, 1e-9)
-    print(f"{scene.name}: {result.n_particles} particles, {result.n_steps} steps, "
+    cg = np.mean(d["cg_iterations"]) if len(d.get("cg_iterations", ())) else float("nan")
+    again = f" (resumed at t = {start_time:.3f} s)" if resume else ""
+    print(f"{scene.name}: {result.n_particles} particles, {result.n_steps} steps{again}, "
           f"{result.wall_time_s:.1f} s wall ({pps:,.0f} particle-steps/s), "
-          f"CG {np.mean(d['cg_iterations']):.1f} iterations/step, output {out}")
-    if scene.type == "flume" and scene.has_gauges:
-        from jaxmps.analysis import score_gauges
+          f"CG {cg:.1f} iterations/step, output {out}")
+    if scene.type == "flume" and scene.has_gauges and len(result.gauge_t):
+        _print_scores(scene, result.gauge_t, result.gauge_eta)
+    return 0
 
-        for s in score_gauges(scene, result.gauge_t, result.gauge_eta):
-            if s["R"] is None:
-                print(f"  gauge x = {s['x']:g} m: {s['note']}")
-                continue
+
+def _print_scores(scene, t, eta) -> None:
+    """Per gauge: wave height, R and RMSE against theory over its window, or why not."""
+    from jaxmps.analysis import score_gauges, wave_case, window
+
+    period = wave_case(scene).period
+    t_end = float(t[-1])
+    for g, x in enumerate(scene["gauges.x"]):
+        t0, _ = window(scene, x, t_end)
+        if t_end - t0 < period:  # analysis.score_gauges needs one period in the window
+            print(f"  gauge x = {x:g} m: not scored: the record ends at t = {t_end:.2f} s, the "
+                  f"window (ramp, travel, 2 T) starts at t = {t0:.2f} s and needs one period")
+            continue
+        s = score_gauges(scene.replace(gauges__x=[x]), t, eta[:, [g]])[0]
+        if s["R"] is None:
+            print(f"  gauge x = {x:g} m: {s['note']}")
+            continue
             print(f"  gauge x = {s['x']:g} m: H = {s['height']:.4f} m "
                   f"({100 * s['height_error']:+.1f} %), R = {s['R']:.4f}, "
                   f"RMSE = {s['RMSE']:.4f} m vs theory over t = [{s['window'][0]:.1f}, "
                   f"{s['window'][1]:.1f}] s")
+
+
+def _scenes(args) -> int:
+    from jaxmps.scene import builtin_scenes
+
+    for name, desc in builtin_scenes().items():
+        print(f"{name:12s} {desc}")
+    return 0
+
+
+def _show(args) -> int:
+    if args.keys:
+        from jaxmps.scene import keys_markdown
+
+        print(keys_markdown(), end="")
+        return 0
+    scene, status = _load(args.scene, args.sets)
+    if scene is None:
+        return status
+    _warn(scene)
+    print(scene.to_toml(units=True), end="")
+    return 0
+
+
+def _plot(args) -> int:
+    from jaxmps.plot import plot_file
+
+    try:
+        png = plot_file(args.file, args.out)
+    except (OSError, KeyError, ValueError) as err:
+        return _fail(f"plot: {args.file!r}: {err}")
+    print(png)
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    if args.command == "scenes":
-        from jaxmps.scene import builtin_scenes
-
-        for name, desc in builtin_scenes().items():
-            print(f"{name:12s} {desc}")
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
         return 0
-    if args.command == "show":
-        scene = _resolve(args)
-        if scene is None:
-            return 2
-        print(scene.to_toml(units=True), end="")
-        return 0
-    if args.command == "run":
-        return _run(args)
-    if args.command == "plot":
-        from jaxmps.plot import plot_file
-
-        try:
-            png = plot_file(args.file, args.out)
-        except (OSError, KeyError, ValueError) as err:
-            print(f"jaxmps: error: plot: {args.file!r}: {err}", file=sys.stderr)
-            return 2
-        print(png)
-        return 0
-    _parser().print_help()
-    return 0
+    return args.func(args)
 
 
 if __name__ == "__main__":
     raise SystemExit(main())
-
