@@ -1,22 +1,56 @@
-"""Plots of a run's HDF5 file (matplotlib, Agg): gauges against theory where the scene has
-waves, and a particle snapshot of the last frame coloured by pressure.
+"""Plots of a run's HDF5 file (matplotlib, Agg), one panel per thing the run recorded:
 
-Owns figure layout only; reads files written by :mod:`jaxmps.io`.
+- gauges: elevation (m) against time, with the wave theory dashed in a flume;
+- probes: pressure (Pa) against time, with the hydrostatic pressure dashed in a still tank;
+- dam break: the surge front Z = x_f / a against T = t sqrt(2 g / a) (a = dam.width, x_f the
+  third-largest fluid x, so one detached particle does not count), with the Martin & Moyce
+  (1952) data for an a x 2a column;
+- the last frame's particles coloured by pressure (Pa).
+
+Owns figure layout only; reads files written by :mod:`jaxmps.io`, complete or not (a killed or
+running run shows the chunks up to its last checkpoint).
 """
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
-import h5py
+import numpy as np
 
-from jaxmps.scene import from_toml
+from jaxmps.io import open_read, valid_lengths
+from jaxmps.scene import Scene, from_toml
 
-__all__ = ["plot_file"]
+__all__ = ["martin_moyce_front", "plot_file", "surge_front"]
+
+
+def martin_moyce_front() -> tuple[np.ndarray, np.ndarray]:
+    """Martin & Moyce (1952) surge front of an a x 2a column: T (-) and Z = x_f / a (-)."""
+    text = resources.files("jaxmps.data").joinpath("martin_moyce_1952.csv").read_text()
+    rows = [ln.split(",") for ln in text.splitlines() if ln and not ln.startswith("#")]
+    rows = [r for r in rows if r[0] in ("front_table", "front_figure")]
+    T = np.array([float(r[2]) for r in rows])
+    Z = np.array([float(r[3]) for r in rows])
+    order = np.argsort(T)
+    return T[order], Z[order]
+
+
+def surge_front(position: np.ndarray, fluid: np.ndarray) -> np.ndarray:
+    """Front position x_f (F,) m of frames ``position`` (F, N, 2): the third-largest fluid x."""
+    x = np.sort(position[:, fluid, 0], axis=1)
+    return x[:, -min(3, x.shape[1])]
+
+
+def _is_martin_moyce(scene: Scene) -> bool:
+    return abs(scene["dam.height"] / scene["dam.width"] - 2.0) < 0.02
 
 
 def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
-    """Write a PNG next to ``path`` (or at ``out``) and return its path."""
+    """Write a PNG next to ``path`` (or at ``out``) and return its path.
+
+    Raises ``OSError`` for a file that cannot be read, ``ValueError`` for one with nothing to
+    plot, ``KeyError`` for one that is not a jaxmps run file.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -24,48 +58,88 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
 
     path = Path(path)
     out = Path(out) if out is not None else path.with_suffix(".png")
-    with h5py.File(path, "r") as f:
+    with open_read(path) as f:
+        if "scene" not in f.attrs:
+            raise KeyError("not a jaxmps run file (no scene attribute)")
         scene = from_toml(f.attrs["scene"])
+        n = valid_lengths(f)
         kind = f["particles/kind"][:]
-        has_frames = f["frames/t"].shape[0] > 0
-        if has_frames:
-            t_frame = float(f["frames/t"][-1])
-            pos = f["frames/position"][-1]
-            pr = f["frames/pressure"][-1]
-        gauges = None
-        if "gauges" in f and f["gauges/t"].shape[0] > 1:
-            gauges = (f["gauges/x"][:], f["gauges/t"][:], f["gauges/eta"][:])
-    rows = (1 if has_frames else 0) + (1 if gauges is not None else 0)
-    if rows == 0:
-        raise ValueError(f"{path}: no frames and no gauges to plot")
-    fig, axes = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), squeeze=False)
-    ax_i = 0
-    if gauges is not None:
-        ax = axes[ax_i, 0]
-        ax_i += 1
-        xg, tg, eta = gauges
-        for g, x in enumerate(xg):
-            line, = ax.plot(tg, eta[:, g], lw=1, label=f"x = {x:g} m")
-            if scene.type == "flume":
-                from jaxmps.analysis import theory_elevation
-
-                ax.plot(tg, theory_elevation(scene, float(x), tg), "--", lw=0.8,
-                        color=line.get_color())
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("eta (m)")
-        title = "gauges (dashed: Stokes theory)" if scene.type == "flume" else "gauges"
-        ax.set_title(f"{scene.name}: {title}")
-        ax.legend(fontsize=7, ncol=4)
-    if has_frames:
-        ax = axes[ax_i, 0]
         fluid = kind == 0
-        ax.scatter(pos[~fluid, 0], pos[~fluid, 1], s=1, c="0.6")
-        sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=2, c=pr[fluid], cmap="viridis")
-        fig.colorbar(sc, ax=ax, label="pressure (Pa)")
-        ax.set_aspect("equal" if scene.inner_length < 4 * scene.wall_height else "auto")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("z (m)")
-        ax.set_title(f"{scene.name}: particles at t = {t_frame:.3f} s")
+        nf = n.get("frames", 0)
+        has_frames = nf > 0
+        if has_frames:
+            t_frames = f["frames/t"][:nf]
+            pos = f["frames/position"][nf - 1]
+            pr = f["frames/pressure"][nf - 1]
+        front = None
+        if scene.type == "dam_break" and nf > 1:
+            front = (t_frames, surge_front(f["frames/position"][:nf], fluid))
+        gauges = None
+        if "gauges" in f and n["gauges"] > 1:
+            gauges = (f["gauges/x"][:], f["gauges/t"][: n["gauges"]],
+                      f["gauges/eta"][: n["gauges"]])
+        probes = None
+        if "probes" in f and n["probes"] > 1:
+            probes = (f["probes/points"][:], f["probes/t"][: n["probes"]],
+                      f["probes/pressure"][: n["probes"]])
+    panels = [p for p, on in (("gauges", gauges is not None), ("probes", probes is not None),
+                              ("front", front is not None), ("frame", has_frames)) if on]
+    if not panels:
+        raise ValueError("no frames, gauges or probes to plot")
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 3.2 * len(panels)), squeeze=False)
+    for ax, panel in zip(axes[:, 0], panels, strict=True):
+        if panel == "gauges":
+            xg, tg, eta = gauges
+            for g, x in enumerate(xg):
+                line, = ax.plot(tg, eta[:, g], lw=1, label=f"x = {x:g} m")
+                if scene.type == "flume":
+                    from jaxmps.analysis import theory_elevation, wave_case
+
+                    # The theory is the steady wave train: drawn once its front has arrived.
+                    arrive = (scene["wave.ramp_periods"] * scene["wave.period"]
+                              + float(x) / wave_case(scene).cg)
+                    ref = np.where(tg >= arrive, theory_elevation(scene, float(x), tg), np.nan)
+                    ax.plot(tg, ref, "--", lw=0.8, color=line.get_color())
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel("eta (m)")
+            what = ("gauges (dashed: Stokes theory from t_ramp + x / c_g)"
+                    if scene.type == "flume" else "gauges")
+            ax.set_title(f"{scene.name}: {what}")
+            ax.legend(fontsize=7, ncol=4)
+        elif panel == "probes":
+            pts, tp, p = probes
+            rho_g = scene["physics.rho"] * scene["physics.g"]
+            for j, (x, z) in enumerate(pts):
+                line, = ax.plot(tp, p[:, j], lw=1, label=f"({x:g}, {z:g}) m")
+                if scene.type == "tank":
+                    ax.axhline(rho_g * max(scene.water_depth - z, 0.0), ls="--", lw=0.8,
+                               color=line.get_color())
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel("pressure (Pa)")
+            what = "probes (dashed: hydrostatic)" if scene.type == "tank" else "probes"
+            ax.set_title(f"{scene.name}: {what}")
+            ax.legend(fontsize=7, ncol=4)
+        elif panel == "front":
+            a = scene["dam.width"]
+            t, xf = front
+            ax.plot(t * np.sqrt(2 * scene["physics.g"] / a), xf / a, "b-", lw=1.2,
+                    label="jaxmps (MPS)")
+            if _is_martin_moyce(scene):
+                T, Z = martin_moyce_front()
+                near = T <= 1.1 * t[-1] * np.sqrt(2 * scene["physics.g"] / a) + 0.2
+                ax.plot(T[near], Z[near], "ko", ms=3, label="Martin & Moyce (1952)")
+            ax.set_xlabel("T = t sqrt(2 g / a)")
+            ax.set_ylabel("Z = x_front / a")
+            ax.set_title(f"{scene.name}: surge front (a = {a:g} m)")
+            ax.legend(fontsize=8)
+        else:
+            ax.scatter(pos[~fluid, 0], pos[~fluid, 1], s=1, c="0.6")
+            sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=2, c=pr[fluid], cmap="viridis")
+            fig.colorbar(sc, ax=ax, label="pressure (Pa)")
+            ax.set_aspect("equal" if scene.inner_length < 4 * scene.wall_height else "auto")
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("z (m)")
+            ax.set_title(f"{scene.name}: particles at t = {float(t_frames[-1]):.3f} s")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
