@@ -1,7 +1,10 @@
-"""Command line: the HDF5 layout of a run, the scene list, and bad input (exit 2, one line,
-no file created)."""
+"""Command line: the HDF5 layout of a run, the progress bar and summary (and --quiet), the scene
+list, the generated key table in the README. Bad input: tests/test_malformed.py; plots:
+tests/test_plot.py; the XDMF sidecar: tests/test_xdmf.py; --resume: tests/test_resume.py."""
 
 import json
+import re
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -31,6 +34,16 @@ def test_run_writes_the_layout(tmp_path):
             assert key in f.attrs
         assert f.attrs["n_steps"] == 40
         assert "[tank]" in f.attrs["scene"]
+        assert bool(f.attrs["complete"]) is True
+        # The checkpoint of the last chunk is the final state, in the state's dtype.
+        slot = int(f["checkpoint/current"][()])
+        ck = f[f"checkpoint/slot{slot}"]
+        assert int(ck["step"][()]) == 40 and ck["position"].dtype == np.float32
+        assert np.array_equal(ck["position"][()], f["frames/position"][-1])
+        assert int(ck["lengths/frames"][()]) == nf
+        assert int(ck["lengths/diagnostics"][()]) == 40
+        assert f["diagnostics/cg_iterations"].shape == (40,)
+        assert f["probes/t"].shape[0] == f["probes/pressure"].shape[0] == 3  # every 0.02 s
         fluid = f["particles/kind"][:] == 0
         # z = 0 at the bed, x = 0 at the left wall's inner face: fluid starts half a spacing in.
         assert f["frames/position"][0, fluid, 0].min() == pytest.approx(0.025, abs=1e-6)
@@ -44,69 +57,58 @@ def test_scenes_lists_builtins(capsys):
         assert name in out
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--set", "tank.lenght=1.0"], "tank.length"),
-    (["--set", "time.dt=-1"], "time.dt"),
-    (["--set", "time.dt=abc def"], "time.dt"),
-    (["--set", "tank.depth=5.0"], "tank.depth"),
-    (["--set", "wave.height=0.1"], "wave.height"),
-    (["--set", "particles.spacing=\"a\""], "particles.spacing"),
-    (["--set", "nokey"], "nokey"),
-])
-def test_bad_input_exits_2_with_one_line_and_no_file(tmp_path, capsys, args, needle):
-    out = tmp_path / "x.h5"
-    with pytest.raises(SystemExit) as exc:
-        code = main(["run", "hydrostatic", *args, "--out", str(out)])
-        raise SystemExit(code)
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and needle in err[0] and "Traceback" not in err[0]
-    assert not out.exists()
+def test_progress_bar_summary_and_quiet(tmp_path, capsys):
+    loud = [a for a in TINY if a != "--quiet"]
+    assert main(["run", "hydrostatic", *loud, "--out", str(tmp_path / "a.h5")]) == 0
+    cap = capsys.readouterr()
+    bar = cap.err.replace("\r", "\n")
+    assert re.search(r"hydrostatic: 100%\|.*\| 40/40 steps \[.*steps/s\]", bar), bar
+    assert "t = 0.040/0.040 s" in bar and "CG " in bar
+    summary = cap.out.strip().splitlines()
+    assert len(summary) == 1
+    assert re.match(r"hydrostatic: \d+ particles, 40 steps, [0-9.]+ s wall \([0-9,]+ "
+                    r"particle-steps/s\), CG [0-9.]+ iterations/step, output .*a\.h5", summary[0])
+    assert main(["run", "hydrostatic", *TINY, "--out", str(tmp_path / "b.h5")]) == 0
+    cap = capsys.readouterr()
+    assert cap.out == "" and cap.err == ""
 
 
-def test_existing_output_is_not_overwritten(tmp_path, capsys):
-    out = tmp_path / "keep.h5"
-    out.write_bytes(b"precious")
-    assert main(["run", "hydrostatic", *TINY, "--out", str(out)]) == 2
-    assert out.read_bytes() == b"precious"
-    assert "--force" in capsys.readouterr().err
+def test_summary_scores_gauges_once_their_window_has_begun(capsys):
+    """The summary's scores: theory against itself scores R = 1; a gauge whose window has not
+    begun says so instead of failing."""
+    from jaxmps import load_scene
+    from jaxmps.analysis import theory_elevation, window
+    from jaxmps.cli import _print_scores
+
+    scene = load_scene("stokes2", {"gauges.x": [2.0, 8.0]})
+    t = np.arange(0.0, 12.0, 0.02)
+    eta = np.stack([theory_elevation(scene, x, t) for x in scene["gauges.x"]], axis=1)
+    assert window(scene, 8.0, t[-1])[0] > t[-1] - scene["wave.period"]
+    _print_scores(scene, t, eta)
+    lines = capsys.readouterr().out.rstrip("\n").splitlines()
+    assert len(lines) == 2
+    assert re.match(r"  gauge x = 2 m: H = 0\.1[45]\d\d m \([+-]\d\.\d %\), R = 1\.0000, "
+                    r"RMSE = 0\.0000 m", lines[0]), lines[0]
+    assert lines[1].startswith("  gauge x = 8 m: not scored")
 
 
-def test_plot_writes_png_for_tank_and_flume(tmp_path):
-    tank = tmp_path / "t.h5"
-    assert main(["run", "hydrostatic", *TINY, "--out", str(tank)]) == 0
-    assert main(["plot", str(tank)]) == 0
-    assert (tmp_path / "t.png").stat().st_size > 1000
-    flume = tmp_path / "f.h5"
-    assert main(["run", "stokes2", "--set", "flume.length=4.0", "--set", "absorber.length=1.5",
-                 "--set", "gauges.x=[1.0, 2.0]", "--set", "particles.spacing=0.04",
-                 "--set", "time.dt=0.002", "--set", "time.duration=0.1",
-                 "--set", "output.frame_interval=0.1", "--quiet", "--out", str(flume)]) == 0
-    png = tmp_path / "f_plot.png"
-    assert main(["plot", str(flume), "--out", str(png)]) == 0
-    assert png.stat().st_size > 1000
+def test_show_prints_the_resolved_scene_with_units(capsys):
+    assert main(["show", "stokes2", "--set", "wave.height=0.1"]) == 0
+    out = capsys.readouterr().out
+    assert "height = 0.1  # [m] target wave height H" in out
+    assert "length = 4.471  # [m] absorber length" in out  # derived: one wavelength
 
 
-def test_plot_of_a_missing_file_is_one_line(tmp_path, capsys):
-    assert main(["plot", str(tmp_path / "none.h5")]) == 2
-    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+def test_readme_key_table_is_the_generated_one(capsys):
+    """The README's scene-key table is `jaxmps show --keys` verbatim (SCHEMA is the source)."""
+    from jaxmps.scene import SCHEMA
 
-
-def test_xdmf_sidecar_names_existing_datasets(tmp_path):
-    import xml.etree.ElementTree as ET
-
-    out = tmp_path / "x.h5"
-    assert main(["run", "hydrostatic", *TINY, "--out", str(out)]) == 0
-    root = ET.parse(tmp_path / "x.xmf").getroot()
-    grids = root.findall(".//Grid[@GridType='Uniform']")
-    with h5py.File(out) as f:
-        assert len(grids) == f["frames/t"].shape[0]
-        for item in root.iter("DataItem"):
-            if item.get("Format") != "HDF":
-                continue
-            name, ds = item.text.strip().split(":")
-            assert name == "x.h5"
-            dims = tuple(int(v) for v in item.get("Dimensions").split())
-            assert f[ds].shape == dims, (ds, f[ds].shape, dims)
-        times = [float(g.find("Time").get("Value")) for g in grids]
-        assert np.allclose(times, f["frames/t"][:])
+    assert main(["show", "--keys"]) == 0
+    table = capsys.readouterr().out
+    for name in SCHEMA:
+        assert f"| `{name}` |" in table
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    start, end = "<!-- scene-keys: start -->\n", "<!-- scene-keys: end -->"
+    assert start in readme and end in readme
+    body = readme.split(start, 1)[1].split(end, 1)[0]
+    assert body.strip() == table.strip(), "regenerate the README table with `jaxmps show --keys`"
