@@ -192,8 +192,9 @@ def _resume(args) -> int:
                                                                                  args.sets)
         if given is None:
             return status
-        diff = [k for k in sorted(set(given.values) | set(stored.values))
-                if given.values.get(k) != stored.values.get(k)]
+        from jaxmps.scene import SCHEMA
+
+        diff = [k for k in SCHEMA if given.values.get(k) != stored.values.get(k)]
         if diff:
             k = diff[0]
             return _fail(f"--resume: {k} = {given.values.get(k)!r} differs from the scene stored "
@@ -284,10 +285,10 @@ def _print_scores(scene, t, eta) -> None:
         if s["R"] is None:
             print(f"  gauge x = {x:g} m: {s['note']}")
             continue
-            print(f"  gauge x = {s['x']:g} m: H = {s['height']:.4f} m "
-                  f"({100 * s['height_error']:+.1f} %), R = {s['R']:.4f}, "
-                  f"RMSE = {s['RMSE']:.4f} m vs theory over t = [{s['window'][0]:.1f}, "
-                  f"{s['window'][1]:.1f}] s")
+        print(f"  gauge x = {s['x']:g} m: H = {s['height']:.4f} m "
+              f"({100 * s['height_error']:+.1f} %), R = {s['R']:.4f}, "
+              f"RMSE = {s['RMSE']:.4f} m vs theory over t = [{s['window'][0]:.1f}, "
+              f"{s['window'][1]:.1f}] s")
 
 
 def _scenes(args) -> int:
