@@ -384,8 +384,8 @@ RULES: tuple[str, ...] = (
     "2 (u_orbital + u_paddle) flume)",
     "artificial viscosity: physics.delta physics.c time.dt / l0 <= 0.4; viscosity: physics.nu "
     "time.dt / l0^2 <= lambda0 / (2 d) at physics.re_lap (forward-Euler bound)",
-    "waves: wave.height / L < 0.142 tanh(k h) (Miche) and wave.height / flume.depth < 0.78 "
-    "(McCowan)",
+    "waves: physics.g > 0; wave.height / L < 0.142 tanh(k h) (Miche) and wave.height / "
+    "flume.depth < 0.78 (McCowan)",
     "name: not empty, no path separators",
 )
 """Cross-key rules checked at load time (documentation: :func:`keys_markdown`)."""
