@@ -7,6 +7,13 @@ jax-md stores pairs with |r| < cutoff + skin; the physics masks r < re itself. T
 valid while every particle has moved less than skin/2 from the positions of the last build.
 Because one step moves particles again after the check (predictor, corrector), the rebuild is
 forced early: when max |r - r_ref| + 2 dt (max |u| + g dt) >= skin/2.
+
+Batches: under ``jax.vmap`` a ``lax.cond`` with a batched predicate becomes a select that
+evaluates both branches, so every member would rebuild every step (jax-md's own update does
+this). The rebuild decision is therefore a :func:`jax.custom_batching.custom_vmap` function
+whose batching rule takes one decision for the whole batch: all members rebuild together when
+any member needs it, and none otherwise. A rebuild that a member did not need is harmless (its
+list still holds every pair within the cutoff), so batched results equal single runs.
 """
 
 from __future__ import annotations
@@ -14,9 +21,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
+from jax.custom_batching import custom_vmap
 from jax_md import partition, space
 
 __all__ = ["NeighborPlan", "make_plan"]
@@ -31,6 +40,7 @@ class NeighborPlan:
     origin: np.ndarray
     box: np.ndarray
     fns: Any
+    maybe_rebuild: Any
 
     def allocate(self, position: Array | np.ndarray, extra_capacity: int = 0):
         """Allocate a list (not jittable: reads occupancy into Python ints)."""
@@ -40,14 +50,38 @@ class NeighborPlan:
     def update(self, position: Array, nbrs, velocity_bound: Array, dt: float):
         """Update (jittable); rebuilds when the displacement criterion above says so.
 
-        Returns (nbrs, rebuilt) with ``rebuilt`` a bool scalar.
+        Returns (nbrs, rebuilt) with ``rebuilt`` a bool scalar (per member under vmap; the
+        batch rebuilds when any member's flag is set). No gradient flows through the list.
         """
-        shifted = position - self.origin
+        shifted = jax.lax.stop_gradient(position) - self.origin
         disp = jnp.max(jnp.sum((shifted - nbrs.reference_position) ** 2, axis=1))
-        need = jnp.sqrt(disp) + 2.0 * dt * velocity_bound >= 0.5 * self.skin
-        ref = jnp.where(need, nbrs.reference_position + 1e6, nbrs.reference_position)
-        nbrs = self.fns.update(shifted, nbrs.set(reference_position=ref))
-        return nbrs, need
+        need = jnp.sqrt(disp) + 2.0 * jax.lax.stop_gradient(dt * velocity_bound) >= 0.5 * self.skin
+        return self.maybe_rebuild(need, shifted, nbrs), need
+
+
+def _make_maybe_rebuild(update_fn):
+    """``maybe_rebuild(need, shifted, nbrs) -> nbrs`` with the batch-wide decision under vmap."""
+
+    def rebuild(shifted: Array, nbrs):
+        # jax-md rebuilds when the reference positions are far from the current ones.
+        return update_fn(shifted, nbrs.set(reference_position=nbrs.reference_position + 1e6))
+
+    @custom_vmap
+    def maybe_rebuild(need, shifted, nbrs):
+        return jax.lax.cond(need, lambda nb: rebuild(shifted, nb), lambda nb: nb, nbrs)
+
+    @maybe_rebuild.def_vmap
+    def batched(axis_size, in_batched, need, shifted, nbrs):
+        def bcast(x, is_batched):
+            return x if is_batched else jnp.broadcast_to(x, (axis_size, *jnp.shape(x)))
+
+        need, shifted, nbrs = jax.tree_util.tree_map(bcast, (need, shifted, nbrs),
+                                                     tuple(in_batched))
+        out = jax.lax.cond(jnp.any(need), lambda nb: jax.vmap(rebuild)(shifted, nb),
+                           lambda nb: nb, nbrs)
+        return out, jax.tree_util.tree_map(lambda _: True, out)
+
+    return maybe_rebuild
 
 
 def make_plan(
@@ -83,4 +117,5 @@ def make_plan(
         format=partition.Dense,
         custom_mask_function=mask_fn,
     )
-    return NeighborPlan(cutoff=cutoff, skin=skin, origin=origin, box=box, fns=fns)
+    return NeighborPlan(cutoff=cutoff, skin=skin, origin=origin, box=box, fns=fns,
+                        maybe_rebuild=_make_maybe_rebuild(fns.update))

@@ -3,10 +3,12 @@
 
 Owns the differentiable driver; must not do I/O. The same step as the command line runs in a
 nested scan: the outer scan over gauge samples, the inner ``sample_every`` steps wrapped in
-``jax.checkpoint``, so reverse mode stores one carry per sample, not per step. The neighbour
-capacity is fixed before tracing (by default from a forward run at the given parameters, with
-margin); an overflow inside a traced rollout cannot re-allocate, so it raises an error naming
-the capacity to use instead of returning a silently wrong value or gradient.
+``jax.checkpoint``, so reverse mode stores one carry per sample, not per step (``levels=2``
+adds a checkpointed level of about sqrt(T) samples per block: memory grows as sqrt(T)); the
+recomputation keeps each step's PPE solution rather than solving again (``save_pressure``).
+The neighbour capacity is fixed before tracing (by default from a forward run at the given
+parameters, with margin); an overflow inside a traced rollout cannot re-allocate, so it raises
+an error naming the capacity to use instead of returning a silently wrong value or gradient.
 
 Output: gauge elevations (T, G) in m, offset removed, at t = k * gauges.interval (k = 1..T) —
 the values the command line writes to ``/gauges/eta`` after its first row (t = 0).
@@ -14,10 +16,13 @@ the values the command line writes to ``/gauges/eta`` after its first row (t = 0
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from functools import partial
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
 from jaxmps.scene import Scene
@@ -43,20 +48,33 @@ def _cached_model(scene: Scene) -> Model:
 
 
 def _raise_overflow(flag, capacity: int) -> None:
-    if bool(flag):
+    if np.any(np.asarray(flag)):  # one flag, or one per member under vmap
         raise RolloutOverflowError(
             f"neighbour list overflowed during a rollout with capacity {capacity}: pass a "
             "larger capacity= to make_rollout/rollout (or run jaxmps.simulate once to size it)")
 
 
 def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
-                 model: Model | None = None) -> Callable[[Params], Array]:
+                 model: Model | None = None, *, levels: int = 1,
+                 save_pressure: bool = True) -> Callable[[Params], Array]:
     """A pure function ``params -> eta (T, G)`` with a fixed neighbour ``capacity``.
 
-    ``n_samples`` defaults to the scene's duration in gauge samples.
+    ``n_samples`` defaults to the scene's duration in gauge samples. Reverse-mode memory and
+    cost are set by two switches (forward values are identical for every choice):
+
+    - ``levels=1``: one carry (state and neighbour list) stored per gauge sample; the steps
+      between samples are recomputed in the backward pass. Memory grows linearly with T.
+    - ``levels=2``: samples are grouped into blocks of about sqrt(T) samples and each block is
+      checkpointed as well: one carry per block is stored, and during the backward pass one
+      block's sample carries at a time. Memory grows as sqrt(T), for one more forward pass.
+    - ``save_pressure``: the recomputation keeps each step's PPE solution (N floats per step,
+      named ``ppe_pressure`` in the step) instead of solving the PPE again; with
+      ``levels=2`` only within the block being differentiated.
     """
     if not scene.has_gauges:
         raise ValueError("gauges.x: a rollout needs at least one gauge")
+    if levels not in (1, 2):
+        raise ValueError(f"levels: {levels!r}; allowed: 1 or 2")
     m = model if model is not None else _cached_model(scene)
     step, sample = m.make_step(), m.make_sample()
     se = m.sample_every
@@ -70,13 +88,20 @@ def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
         nbrs0 = nbrs0.set(idx=nbrs0.idx[:, :k], max_occupancy=k)
     else:
         nbrs0 = m.plan.allocate(jnp.asarray(pos0, m.dtype), extra_capacity=extra)
+    policy = (jax.checkpoint_policies.save_only_these_names("ppe_pressure")
+              if save_pressure else None)
+    if levels == 2:
+        per_block = max(1, int(math.ceil(math.sqrt(n_samples))))
+        n_blocks, rest = divmod(n_samples, per_block)
+    else:
+        per_block, n_blocks, rest = 1, n_samples, 0
 
     def run(params: Params) -> Array:
         state = m.initial_state(params, nbrs=nbrs0)
         raw0 = sample(state)["gauges"]
 
-        @jax.checkpoint
-        def block(carry):
+        @partial(jax.checkpoint, policy=policy)
+        def steps(carry):
             def inner(c, _):
                 s, nb = c
                 s, nb, _ = step(s, params, nb)
@@ -85,12 +110,24 @@ def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
             carry, _ = jax.lax.scan(inner, carry, None, length=se)
             return carry
 
-        def outer(carry, _):
-            carry = block(carry)
+        def one_sample(carry, _):
+            carry = steps(carry)
             return carry, sample(carry[0])["gauges"]
 
-        (state, nbrs), readings = jax.lax.scan(outer, (state, nbrs0), None, length=n_samples)
-        jax.debug.callback(_raise_overflow, nbrs.did_buffer_overflow, capacity=k)
+        def samples(carry, length: int):
+            return jax.lax.scan(one_sample, carry, None, length=length)
+
+        carry = (state, nbrs0)
+        if levels == 1:
+            carry, readings = samples(carry, n_samples)
+        else:
+            block = jax.checkpoint(lambda c, _: samples(c, per_block))
+            carry, readings = jax.lax.scan(block, carry, None, length=n_blocks)
+            readings = readings.reshape(n_blocks * per_block, -1)
+            if rest:
+                carry, tail = samples(carry, rest)
+                readings = jnp.concatenate([readings, tail])
+        jax.debug.callback(_raise_overflow, carry[1].did_buffer_overflow, capacity=k)
         return readings - raw0[None, :]
 
     return run

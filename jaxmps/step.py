@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
+from jax.ad_checkpoint import checkpoint_name
 
 from jaxmps import gauges as gauges_mod
 from jaxmps import operators as ops
@@ -255,6 +256,8 @@ class Model:
             else:
                 guess = state.pressure
             p, info = cg_solve(op, rhs, guess, tol=tol, maxiter=maxiter)
+            # Named so a rollout's jax.checkpoint can keep the solution instead of re-solving.
+            p = checkpoint_name(p, "ppe_pressure")
             p = jnp.where(active, p, 0.0)
             if clamp:
                 p = jnp.maximum(p, 0.0)
