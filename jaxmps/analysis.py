@@ -41,7 +41,7 @@ def score_gauges(scene: Scene, t: np.ndarray, eta: np.ndarray) -> list[dict]:
     case = wave_case(scene)
     for g, x in enumerate(scene["gauges.x"]):
         t0, t1 = window(scene, x, float(t[-1]))
-        mask = metrics.window_mask(t, t0, t1)
+        mask = metrics.window_mask(t, t0, t1) if t1 >= t0 else np.zeros(len(t), bool)
         if mask.sum() < 4 or t1 - t0 < case.period:
             out.append({"x": x, "window": [t0, t1], "R": None, "RMSE": None, "height": None,
                         "height_error": None, "note": "record too short for the window"})
