@@ -1,4 +1,5 @@
-"""Command line: ``jaxmps run``, ``jaxmps scenes``, ``jaxmps show``, ``jaxmps plot``.
+"""Command line: ``jaxmps run``, ``jaxmps scenes``, ``jaxmps show``, ``jaxmps plot``,
+``jaxmps calibrate``.
 
 Owns argument parsing, error reporting at the edge (one line on stderr, exit status 2, before
 any file is created or changed), the progress bar and the end-of-run summary; the work is done
@@ -63,6 +64,32 @@ def _add_show(sub) -> None:
     s.set_defaults(func=_show)
 
 
+def _add_calibrate(sub) -> None:
+    c = sub.add_parser("calibrate", help="fit the paddle stroke to a target wave height")
+    c.add_argument("scene", nargs="?", default="small_flume",
+                   help="built-in scene name or TOML file (default: small_flume)")
+    c.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene key; the value is a TOML value")
+    c.add_argument("--gauge", type=float, default=None,
+                   help="gauge x (m) whose wave height is fitted (default: the first gauge)")
+    c.add_argument("--target-height", type=float, default=None,
+                   help="target wave height (m; default: the scene's wave.height)")
+    c.add_argument("--start-gain", type=float, default=1.0, help="initial stroke_gain")
+    c.add_argument("--iterations", type=int, default=10, help="at most this many updates")
+    c.add_argument("--tol", type=float, default=0.005,
+                   help="stop when |H / target - 1| <= tol")
+    c.add_argument("--out", default=None, help="JSON file for the history")
+    c.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    c.add_argument("--quiet", action="store_true", help="print only the result")
+    c.set_defaults(func=_calibrate)
+
+
+def _calibrate(args) -> int:
+    from jaxmps.calibrate import cli_main  # jax is imported only when the command runs
+
+    return cli_main(args)
+
+
 def _add_plot(sub) -> None:
     p = sub.add_parser("plot", help="PNG of a run: gauges against theory, particle snapshot")
     p.add_argument("file", help="HDF5 file written by jaxmps run")
@@ -70,7 +97,7 @@ def _add_plot(sub) -> None:
     p.set_defaults(func=_plot)
 
 
-SUBCOMMANDS = [_add_run, _add_scenes, _add_show, _add_plot]
+SUBCOMMANDS = [_add_run, _add_scenes, _add_show, _add_plot, _add_calibrate]
 """Subcommand declarations, in help order."""
 
 

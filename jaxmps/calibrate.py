@@ -1,0 +1,418 @@
+"""Calibration: fit traced ``Params`` to gauge targets by gradient descent through the rollout.
+
+Owns the calibration losses, the optimiser loop (optax) and its per-iteration history; the
+gradients come from :mod:`jaxmps.rollout` (reverse mode through the whole simulation, the PPE
+by its implicit adjoint). Parameters are fitted in log space, u = log p, because both
+``stroke_gain`` and ``delta`` are positive scale factors.
+
+Two ready-made problems:
+
+- :func:`calibrate_stroke`: find the ``stroke_gain`` for which the mean wave height at a gauge
+  equals a target (by default the scene's ``wave.height``). The loss is
+  0.5 (log H(g) - log H_target)^2. The height is nearly proportional to the stroke, so in
+  u = log g the loss is nearly 0.5 (u - u*)^2 and plain gradient descent with step 1
+  (``optax.sgd(1.0)``, the default) is a Newton step: it converges in 2-3 iterations.
+- :func:`calibrate_delta`: recover ``delta`` from a reference elevation series (T, G) by the
+  normalised least-squares misfit sum (eta - eta_ref)^2 / sum eta_ref^2; default optimiser
+  L-BFGS (``optax.lbfgs``; its secant curvature adapts to the misfit's unknown scale).
+
+The wave height used here (:func:`wave_height`) is the mean over whole periods of (max - min)
+of the sampled series: smooth almost everywhere in the particle positions, equal to the
+crest-to-trough height for regular waves, and within the sampling error (1 - cos(pi dt_s/T))
+of the zero-crossing height of :func:`jaxmps.metrics.mean_wave_height` that the command line
+reports.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import Array
+
+from jaxmps.rollout import RolloutOverflowError, make_rollout
+from jaxmps.scene import Scene
+from jaxmps.state import Params
+from jaxmps.step import default_params
+
+__all__ = [
+    "Calibration",
+    "calibrate",
+    "calibrate_delta",
+    "calibrate_stroke",
+    "height_window",
+    "wave_height",
+]
+
+_FITTABLE = ("stroke_gain", "delta")
+
+
+@dataclass
+class Calibration:
+    """Result of a calibration: fitted ``params`` and one history row per evaluation.
+
+    Each row: ``iteration`` (0 = the starting point), ``loss``, ``params`` (name -> value),
+    ``grad`` (name -> d loss / d param in natural units), ``grad_norm`` (of d loss / d log p),
+    ``wall_s`` (since the start, compile included) and the problem's own figures (``aux``).
+    """
+
+    params: Params
+    history: list[dict[str, Any]] = field(default_factory=list)
+    converged: bool = False
+    capacity: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"params": {k: float(getattr(self.params, k)) for k in _FITTABLE},
+                "converged": self.converged, "iterations": len(self.history) - 1,
+                "capacity": self.capacity, "history": self.history}
+
+
+def height_window(scene: Scene, x: float, n_samples: int | None = None) -> tuple[int, int, int]:
+    """Sample indices of the steady window at gauge x for :func:`wave_height`.
+
+    The rollout's samples are at t = k * gauges.interval, k = 1..T. The window starts where
+    :func:`jaxmps.analysis.window` does (ramp, front and two periods passed) and holds as many
+    whole periods as the record allows. Returns (first index, samples per period, periods).
+    """
+    from jaxmps.analysis import window
+
+    interval = scene["gauges.interval"]
+    dt = scene["time.dt"]
+    interval = max(1, round(interval / dt)) * dt
+    if n_samples is None:
+        n_samples = max(1, round(scene["time.duration"] / interval))
+    period = scene["wave.period"]
+    per = round(period / interval)
+    if per < 8 or abs(per * interval - period) > 1e-6 * period:
+        raise ValueError(f"gauges.interval: {scene['gauges.interval']!r} must divide "
+                         f"wave.period = {period!r} s into at least 8 whole samples")
+    t0, _ = window(scene, x, n_samples * interval)
+    i0 = max(0, math.ceil(t0 / interval - 1e-9) - 1)
+    periods = (n_samples - i0) // per
+    if periods < 1:
+        raise ValueError(
+            f"time.duration: {scene['time.duration']!r} s leaves no whole period at gauge "
+            f"x = {x!r} m after t = {t0:.2f} s (ramp, front and two periods); allowed: "
+            f">= {(i0 + per + 1) * interval:.2f} s")
+    return i0, per, periods
+
+
+def wave_height(eta: Array, first: int, per: int, periods: int) -> Array:
+    """Mean crest-to-trough height (m) of ``eta`` (T,) over ``periods`` whole periods of
+    ``per`` samples from index ``first``; differentiable almost everywhere."""
+    seg = eta[first:first + per * periods].reshape(periods, per)
+    return jnp.mean(jnp.max(seg, axis=1) - jnp.min(seg, axis=1))
+
+
+def _to_u(params: Params, fit: Sequence[str]) -> dict[str, Array]:
+    return {k: jnp.log(jnp.asarray(getattr(params, k))) for k in fit}
+
+
+def _from_u(params: Params, u: dict[str, Array]) -> Params:
+    return params.replace(**{k: jnp.exp(v) for k, v in u.items()})
+
+
+def _is_overflow(err: BaseException) -> bool:
+    return isinstance(err, RolloutOverflowError) or "neighbour list overflowed" in str(err)
+
+
+def calibrate(
+    make_loss: Callable[[int], Callable[[Params], tuple[Array, dict[str, Array]]]],
+    params0: Params,
+    fit: Sequence[str],
+    *,
+    capacity: int,
+    optimizer: Any = None,
+    iterations: int = 10,
+    stop: Callable[[float, dict[str, float]], bool] | None = None,
+    xtol: float | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    resize: Callable[[Params], int] | None = None,
+) -> Calibration:
+    """Minimise a rollout loss over the ``fit`` fields of ``params0`` (in log space) with optax.
+
+    ``make_loss(capacity)`` returns ``loss(params) -> (scalar, aux dict)``; it is rebuilt with
+    a larger capacity (from ``resize(params)``) when a rollout's neighbour list overflows, and
+    the iteration is repeated, so an overflow never yields a wrong step. ``optimizer`` is an
+    optax ``GradientTransformation`` (default ``optax.sgd(1.0)``); L-BFGS-style optimisers that
+    need ``value`` / ``value_fn`` get them. At most ``iterations`` updates; ``stop(loss, aux)``
+    ends the loop early (``converged``), as does an update smaller than ``xtol`` in every
+    log parameter (relative change). ``progress(row)`` sees every history row.
+    """
+    import optax
+
+    bad = [k for k in fit if k not in _FITTABLE]
+    if bad or not fit:
+        raise ValueError(f"fit: {list(fit)!r}; allowed: a non-empty subset of {_FITTABLE}")
+    for k in fit:
+        if not float(getattr(params0, k)) > 0:
+            raise ValueError(f"{k}: {float(getattr(params0, k))!r} must be > 0 to calibrate")
+    opt = optimizer if optimizer is not None else optax.sgd(1.0)
+    needs_value = isinstance(opt, optax.GradientTransformationExtraArgs)
+
+    def build(cap: int):
+        loss = make_loss(cap)
+
+        def f_u(u):
+            return loss(_from_u(params0, u))
+
+        vg = jax.jit(jax.value_and_grad(f_u, has_aux=True))
+        value_fn = (lambda u: f_u(u)[0]) if needs_value else None
+        upd = jax.jit(lambda g, s, u, v: opt.update(g, s, u, value=v, grad=g,
+                                                      value_fn=value_fn)
+                      if needs_value else opt.update(g, s, u))
+        return vg, upd
+
+    vg, upd = build(capacity)
+    u = _to_u(params0, fit)
+    state = opt.init(u)
+    result = Calibration(params=params0, capacity=capacity)
+    t_start = time.perf_counter()
+    it, small_step = 0, False
+    while True:
+        try:
+            (loss, aux), g = vg(u)
+            loss = float(loss)
+        except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
+            if not _is_overflow(err) or resize is None:
+                raise
+            capacity = max(resize(_from_u(params0, u)), capacity + 2)
+            result.capacity = capacity
+            vg, upd = build(capacity)
+            continue
+        p = _from_u(params0, u)
+        row = {
+            "iteration": it, "loss": loss,
+            "params": {k: float(getattr(p, k)) for k in fit},
+            "grad": {k: float(g[k]) / float(getattr(p, k)) for k in fit},
+            "grad_norm": float(math.sqrt(sum(float(g[k]) ** 2 for k in fit))),
+            "wall_s": time.perf_counter() - t_start,
+            "aux": {k: float(v) for k, v in aux.items()},
+        }
+        if not all(math.isfinite(x) for x in (loss, row["grad_norm"])):
+            raise FloatingPointError(f"calibration: non-finite loss or gradient at "
+                                     f"iteration {it}: {row}")
+        result.history.append(row)
+        result.params = p
+        if progress is not None:
+            progress(row)
+        if small_step or (stop is not None and stop(loss, row["aux"])):
+            result.converged = True
+            break
+        if it == iterations:
+            break
+        updates, state = upd(g, state, u, loss)
+        u = optax.apply_updates(u, updates)
+        it += 1
+        small_step = xtol is not None and max(abs(float(v)) for v in updates.values()) < xtol
+    return result
+
+
+def _forward_capacity(scene: Scene, margin: float) -> Callable[[Params], int]:
+    from jaxmps.rollout import _cached_model
+    from jaxmps.simulate import Runner
+
+    def size(params: Params) -> int:
+        res = Runner(_cached_model(scene)).run(params)
+        return int(res.capacity * margin) + 2
+
+    return size
+
+
+def _gauge_index(scene: Scene, gauge: float | int) -> int:
+    xs = list(scene["gauges.x"])
+    if isinstance(gauge, int) and not isinstance(gauge, bool) and 0 <= gauge < len(xs):
+        return gauge
+    hits = [i for i, x in enumerate(xs) if abs(x - float(gauge)) < 1e-9]
+    if not hits:
+        raise ValueError(f"gauge: {gauge!r} is not a gauge of the scene; allowed: an x in "
+                         f"gauges.x = {xs!r} (m) or an index 0..{len(xs) - 1}")
+    return hits[0]
+
+
+def calibrate_stroke(
+    scene: Scene,
+    gauge: float | int,
+    target_height: float | None = None,
+    *,
+    start_gain: float = 1.0,
+    params0: Params | None = None,
+    iterations: int = 10,
+    tol: float = 0.005,
+    optimizer: Any = None,
+    capacity: int | None = None,
+    margin: float = 1.25,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> Calibration:
+    """Fit ``stroke_gain`` so the mean wave height at ``gauge`` (an x in m from the paddle's
+    mean face, or an index) equals ``target_height`` (m; default the scene's ``wave.height``).
+
+    Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` updates. History rows
+    carry ``aux`` = {height (m), height_error (relative)}.
+    """
+    if scene.type != "flume" or not scene.has_wavemaker:
+        raise ValueError(f"scene: {scene.name!r} has no wavemaker; stroke calibration needs a "
+                         "flume scene with a wavemaker")
+    g = _gauge_index(scene, gauge)
+    target = float(scene["wave.height"] if target_height is None else target_height)
+    if not target > 0:
+        raise ValueError(f"target_height: {target!r} must be > 0 m")
+    first, per, periods = height_window(scene, scene["gauges.x"][g])
+    p0 = params0 if params0 is not None else default_params(scene)
+    p0 = p0.replace(stroke_gain=jnp.asarray(start_gain, jnp.asarray(p0.delta).dtype))
+    size = _forward_capacity(scene, margin)
+    cap = capacity if capacity is not None else size(p0)
+    log_t = math.log(target)
+
+    def make_loss(cap: int):
+        run = make_rollout(scene, cap)
+
+        def loss(p: Params):
+            h = wave_height(run(p)[:, g], first, per, periods)
+            return 0.5 * (jnp.log(h) - log_t) ** 2, {"height": h, "height_error": h / target - 1}
+
+        return loss
+
+    def stop(_loss, aux):
+        return abs(aux["height_error"]) <= tol
+
+    return calibrate(make_loss, p0, ("stroke_gain",), capacity=cap, optimizer=optimizer,
+                     iterations=iterations, stop=stop, progress=progress, resize=size)
+
+
+def calibrate_delta(
+    scene: Scene,
+    reference: Array | np.ndarray,
+    *,
+    start_delta: float,
+    params0: Params | None = None,
+    first_sample: int = 0,
+    iterations: int = 20,
+    tol: float | None = None,
+    xtol: float | None = 1e-3,
+    optimizer: Any = None,
+    capacity: int | None = None,
+    margin: float = 1.25,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> Calibration:
+    """Fit ``delta`` to a reference elevation series ``reference`` (T, G) m (the rollout's
+    samples, t = k * gauges.interval, k = 1..T) from ``start_delta``.
+
+    Loss: sum over samples from ``first_sample`` and gauges of (eta - ref)^2 / sum ref^2.
+    Stops when the loss is <= ``tol`` (if given), when an update changes delta by less than
+    ``xtol`` (relative), or after ``iterations`` updates; default
+    optimiser L-BFGS without line search (one gradient per iteration). History rows carry
+    ``aux`` = {misfit (relative RMS)}.
+    """
+    import optax
+
+    ref = jnp.asarray(reference)
+    if ref.ndim != 2 or ref.shape[1] != len(scene["gauges.x"]):
+        raise ValueError(f"reference: shape {tuple(ref.shape)}; allowed: (T, "
+                         f"{len(scene['gauges.x'])}) gauge elevations")
+    p0 = params0 if params0 is not None else default_params(scene)
+    dtype = jnp.asarray(p0.delta).dtype
+    p0 = p0.replace(delta=jnp.asarray(start_delta, dtype))
+    size = _forward_capacity(scene, margin)
+    cap = capacity if capacity is not None else size(p0)
+    ref = ref.astype(dtype)
+    n = ref.shape[0]
+    norm = jnp.sum(ref[first_sample:] ** 2)
+
+    def make_loss(cap: int):
+        run = make_rollout(scene, cap, n_samples=n)
+
+        def loss(p: Params):
+            r = run(p)[first_sample:] - ref[first_sample:]
+            val = jnp.sum(r * r) / norm
+            return val, {"misfit": jnp.sqrt(val)}
+
+        return loss
+
+    # L-BFGS without a line search: one gradient per iteration; its first step is at most 1
+    # in log delta (optax caps it by the gradient norm), later steps use the secant curvature.
+    opt = optimizer if optimizer is not None else optax.lbfgs(learning_rate=1.0,
+                                                              linesearch=None)
+    stop = None if tol is None else (lambda loss, _aux: loss <= tol)
+    return calibrate(make_loss, p0, ("delta",), capacity=cap, optimizer=opt,
+                     iterations=iterations, stop=stop, xtol=xtol, progress=progress,
+                     resize=size)
+
+
+# -- command line: ``jaxmps calibrate`` (arguments declared in jaxmps.cli) ------------------------
+def cli_main(args) -> int:
+    """Run ``jaxmps calibrate``; returns the exit status (2 for bad input, before any work)."""
+    import json
+    import sys
+    from pathlib import Path
+
+    from jaxmps.scene import SceneError, load_scene, parse_override
+
+    def fail(msg: str) -> int:
+        print(f"jaxmps: error: {msg}", file=sys.stderr)
+        return 2
+
+    try:
+        scene = load_scene(args.scene, dict(parse_override(s) for s in args.sets))
+    except SceneError as err:
+        return fail(str(err))
+    if scene.type != "flume" or not scene.has_wavemaker:
+        return fail(f"scene: {scene.name!r} has no wavemaker; calibrate needs a flume scene")
+    xs = list(scene["gauges.x"])
+    gauge = xs[0] if args.gauge is None else args.gauge
+    if not any(abs(gauge - x) < 1e-9 for x in xs):
+        return fail(f"--gauge: {gauge!r} is not a gauge of the scene; allowed: one of "
+                    f"gauges.x = {xs!r} (m)")
+    for name, v, ok, allowed in (
+            ("--start-gain", args.start_gain, args.start_gain > 0, "> 0"),
+            ("--iterations", args.iterations, args.iterations >= 1, ">= 1"),
+            ("--tol", args.tol, 0 < args.tol < 1, "in (0, 1)"),
+            ("--target-height", args.target_height,
+             args.target_height is None or args.target_height > 0, "> 0 m")):
+        if not ok:
+            return fail(f"{name}: {v!r}; allowed: {allowed}")
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not args.force:
+        return fail(f"--out: {str(out)!r} exists (use --force to overwrite)")
+    if out is not None and not out.parent.exists():
+        return fail(f"--out: directory {str(out.parent)!r} does not exist")
+    try:
+        height_window(scene, gauge)
+    except ValueError as err:
+        return fail(str(err))
+    for w in scene.warnings:
+        print(f"jaxmps: warning: {w}", file=sys.stderr)
+    if scene["solver.dtype"] == "float64":
+        jax.config.update("jax_enable_x64", True)
+    target = scene["wave.height"] if args.target_height is None else args.target_height
+
+    def show(row: dict) -> None:
+        if args.quiet:
+            return
+        a = row["aux"]
+        print(f"iteration {row['iteration']:2d}: stroke_gain = "
+              f"{row['params']['stroke_gain']:.5f}  H = {a['height']:.5f} m "
+              f"({100 * a['height_error']:+.2f} %)  loss = {row['loss']:.3e}  "
+              f"|grad| = {row['grad_norm']:.3e}  ({row['wall_s']:.1f} s)", flush=True)
+
+    res = calibrate_stroke(scene, gauge, target, start_gain=args.start_gain,
+                           iterations=args.iterations, tol=args.tol, progress=show)
+    last = res.history[-1]
+    status = (f"converged in {last['iteration']} iterations" if res.converged
+              else f"not converged after {last['iteration']} iterations")
+    print(f"{scene.name}: stroke_gain = {float(res.params.stroke_gain):.5f} gives "
+          f"H = {last['aux']['height']:.5f} m at x = {gauge:g} m (target {target:g} m, "
+          f"{100 * last['aux']['height_error']:+.2f} %): {status}")
+    if out is not None:
+        doc = {"scene": scene.name, "gauge_x": gauge, "target_height": target,
+               "tol": args.tol, "start_gain": args.start_gain, **res.to_dict()}
+        tmp = out.with_name(out.name + ".tmp")
+        tmp.write_text(json.dumps(doc, indent=2) + "\n")
+        tmp.replace(out)  # never a half-written file
+    return 0 if res.converged else 1

@@ -1,0 +1,143 @@
+"""Calibration: the smooth wave height, the optax loop (log space, stop rules, overflow retry),
+a real rollout overflow, and the command line's bad input (exit 2, one line, no file)."""
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import optax
+import pytest
+
+from jaxmps import load_scene
+from jaxmps.calibrate import calibrate, height_window, wave_height
+from jaxmps.cli import main
+from jaxmps.rollout import RolloutOverflowError, make_rollout
+from jaxmps.state import Params
+
+
+def test_wave_height_of_a_sampled_cosine_is_exact():
+    # 50 samples per period hit the crest (phase 0) and the trough (phase pi) exactly.
+    t = np.arange(400) * 0.02
+    eta = 0.03 * np.cos(2 * np.pi * t / 1.0) + 0.004 * np.cos(4 * np.pi * t / 1.0)
+    h = float(wave_height(jnp.asarray(eta), 100, 50, 4))
+    assert h == pytest.approx(0.06, rel=1e-6)
+
+
+def test_height_window_of_small_flume_and_its_errors():
+    scene = load_scene("small_flume")
+    first, per, periods = height_window(scene, 0.6)
+    assert per == 50 and periods == 2
+    # The window starts after the ramp (0.5 s), the front (x / c_g) and two periods.
+    assert 3.0 < (first + 1) * scene["gauges.interval"] < 3.3
+    with pytest.raises(ValueError, match="time.duration"):
+        height_window(load_scene("small_flume", {"time.duration": 3.0}), 0.6)
+    with pytest.raises(ValueError, match="gauges.interval"):
+        height_window(load_scene("small_flume", {"gauges.interval": 0.03}), 0.6)
+
+
+def _params(gain=1.0, delta=0.005):
+    return Params(delta=jnp.float32(delta), stroke_gain=jnp.float32(gain))
+
+
+def test_sgd_in_log_space_is_a_newton_step_for_a_proportional_height():
+    # H = 0.05 g: the loss 0.5 (log H - log 0.06)^2 is exactly quadratic in log g, so one
+    # step of sgd(1.0) lands on g = 1.2 (to float32 round-off).
+    def make_loss(_cap):
+        def loss(p):
+            h = 0.05 * p.stroke_gain
+            return 0.5 * (jnp.log(h) - math.log(0.06)) ** 2, {"height": h}
+        return loss
+
+    rows = []
+    res = calibrate(make_loss, _params(0.8), ("stroke_gain",), capacity=1, iterations=10,
+                    stop=lambda loss, aux: abs(aux["height"] / 0.06 - 1) < 1e-5,
+                    progress=rows.append)
+    assert res.converged and len(res.history) == 2 and rows == res.history
+    assert float(res.params.stroke_gain) == pytest.approx(1.2, rel=1e-5)
+    first = res.history[0]
+    # Gradient reported in natural units: dL/dg = (log H - log H_t) / g.
+    assert first["grad"]["stroke_gain"] == pytest.approx(math.log(0.04 / 0.06) / 0.8, rel=1e-5)
+    assert set(first) >= {"iteration", "loss", "params", "grad", "grad_norm", "wall_s", "aux"}
+
+
+def test_lbfgs_recovers_a_parameter_of_a_least_squares_misfit():
+    t = jnp.linspace(0.0, 1.0, 50)
+
+    def series(d):
+        return jnp.exp(-d * 40.0 * t)
+
+    ref = series(0.005)
+
+    def make_loss(_cap):
+        def loss(p):
+            r = series(p.delta) - ref
+            return jnp.sum(r * r) / jnp.sum(ref * ref), {"misfit": jnp.sqrt(jnp.sum(r * r))}
+        return loss
+
+    res = calibrate(make_loss, _params(delta=0.01), ("delta",), capacity=1, iterations=30,
+                    optimizer=optax.lbfgs(learning_rate=1.0, linesearch=None), xtol=1e-4)
+    assert res.converged
+    assert float(res.params.delta) == pytest.approx(0.005, rel=1e-3)
+
+
+def test_overflow_rebuilds_the_loss_with_more_capacity():
+    built = []
+
+    def make_loss(cap):
+        built.append(cap)
+
+        def loss(p):
+            if cap < 10:
+                raise RolloutOverflowError("neighbour list overflowed during a rollout")
+            return (p.stroke_gain - 1.0) ** 2, {}
+        return loss
+
+    res = calibrate(make_loss, _params(1.0), ("stroke_gain",), capacity=4, iterations=0,
+                    resize=lambda p: 12)
+    assert built == [4, 12] and res.capacity == 12 and len(res.history) == 1
+
+
+def test_bad_fit_and_nonpositive_start_are_refused():
+    def make_loss(_cap):
+        return lambda p: (p.delta, {})
+
+    with pytest.raises(ValueError, match="fit"):
+        calibrate(make_loss, _params(), ("strokegain",), capacity=1)
+    with pytest.raises(ValueError, match="stroke_gain"):
+        calibrate(make_loss, _params(gain=0.0), ("stroke_gain",), capacity=1)
+
+
+def test_a_real_rollout_overflow_raises_and_names_the_capacity():
+    scene = load_scene("small_flume", {"time.duration": 0.04})
+    run = make_rollout(scene, capacity=3)
+    with pytest.raises(Exception, match="overflowed during a rollout with capacity 3"):
+        np.asarray(run(_params()))
+
+
+def _cli(args):
+    return main(["calibrate", *args])
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--gauge", "0.7"], "--gauge"),
+    (["--start-gain", "-1"], "--start-gain"),
+    (["--iterations", "0"], "--iterations"),
+    (["--tol", "2"], "--tol"),
+    (["--target-height", "0"], "--target-height"),
+    (["--set", "time.duration=3.0"], "time.duration"),
+    (["--set", "wave.hieght=0.1"], "wave.height"),
+    (["hydrostatic"], "wavemaker"),
+])
+def test_calibrate_cli_bad_input_exits_2_with_one_line(tmp_path, capsys, args, needle):
+    out = tmp_path / "c.json"
+    assert _cli([*args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and "Traceback" not in err[0]
+    assert not out.exists()
+
+
+def test_calibrate_cli_does_not_overwrite(tmp_path, capsys):
+    out = tmp_path / "c.json"
+    out.write_text("keep")
+    assert _cli(["--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err and out.read_text() == "keep"
