@@ -2,8 +2,10 @@
 finite differences, in float64, on a small flume (3 m x 0.3 m, l0 = 0.03 m, about 1.5k
 particles), at 100 steps (the acceptance horizon) and longer horizons (reported).
 
-loss = 1e4 sum_t sum_g eta(t, g)^2 over the gauge series. Writes
-experiments/results/gradcheck.json with the step sizes used.
+loss = 1e4 sum_t sum_g eta(t, g)^2 over the gauge series. Central differences at two relative
+steps (1e-4, the headline, and 1e-6): where they disagree with each other the loss is no
+longer smooth at that scale (see experiments/horizon_smoothness.py), and no gradient can match
+them. Writes experiments/results/gradcheck.json with the step sizes used.
 
     python experiments/gradcheck.py [--steps 100 1000 3000]
 """
@@ -38,7 +40,7 @@ SMALL_FLUME = {
 }
 
 
-def check(steps: int, h: float) -> dict:
+def check(steps: int, h: list[float]) -> dict:
     scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": steps * 0.002})
     p0 = default_params(scene, jnp.float64)
     capacity = Runner(scene).run(p0).capacity + 8
@@ -53,28 +55,37 @@ def check(steps: int, h: float) -> dict:
     out = {"steps": steps, "loss": float(val), "grad_wall_s": t_grad, "params": {}}
     for name in ("stroke_gain", "delta"):
         v0 = float(getattr(p0, name))
-        step = h * max(abs(v0), 1e-3)
+        ad = float(getattr(g, name))
 
         def f(v, name=name):
             return float(loss(p0.replace(**{name: jnp.asarray(v, jnp.float64)})))
 
-        fd = (f(v0 + step) - f(v0 - step)) / (2 * step)
-        ad = float(getattr(g, name))
-        out["params"][name] = {"autodiff": ad, "finite_difference": fd, "fd_step": step,
-                               "rel_error": abs(ad - fd) / max(abs(fd), 1e-300)}
+        row = {"autodiff": ad, "value": v0, "fd": []}
+        for rel in h:
+            step = rel * abs(v0)
+            fd = (f(v0 + step) - f(v0 - step)) / (2 * step)
+            row["fd"].append({"relative_step": rel, "step": step, "finite_difference": fd,
+                              "rel_error": abs(ad - fd) / max(abs(fd), 1e-300)})
+        # The headline figure: the first (acceptance) step size.
+        row["finite_difference"] = row["fd"][0]["finite_difference"]
+        row["fd_step"] = row["fd"][0]["step"]
+        row["rel_error"] = row["fd"][0]["rel_error"]
+        out["params"][name] = row
     return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, nargs="+", default=[100, 1000, 3000])
-    ap.add_argument("--h", type=float, default=1e-4, help="relative finite-difference step")
+    ap.add_argument("--h", type=float, nargs="+", default=[1e-4, 1e-6],
+                    help="relative finite-difference steps (the first is the headline)")
     args = ap.parse_args()
     rows = []
     for s in args.steps:
         r = check(s, args.h)
         rows.append(r)
-        print(s, {k: f"{v['rel_error']:.2e}" for k, v in r["params"].items()}, flush=True)
+        print(s, {k: [f"{x['rel_error']:.2e}" for x in v["fd"]]
+                  for k, v in r["params"].items()}, flush=True)
     write_json("gradcheck.json", {"runs": rows, "particles_scene": SMALL_FLUME,
                                   "acceptance": "rel_error <= 1e-3 at 100 steps",
                                   "machine": machine(), "command": "python " + " ".join(
