@@ -137,7 +137,9 @@ def calibrate(
 ) -> Calibration:
     """Minimise a rollout loss over the ``fit`` fields of ``params0`` (in log space) with optax.
 
-    ``make_loss(capacity)`` returns ``loss(params) -> (scalar, aux dict)``; it is rebuilt with
+    ``make_loss(capacity)`` returns ``loss(params) -> (scalar, aux dict)`` or a pair
+    ``(forward, objective)`` with ``forward(params) -> series`` (the rollout) and
+    ``objective(series) -> (scalar, aux dict)``; it is rebuilt with
     a larger capacity (from ``resize(params)``) when a rollout's neighbour list overflows, and
     the iteration is repeated, so an overflow never yields a wrong step. ``optimizer`` is an
     optax ``GradientTransformation`` (default ``optax.sgd(1.0)``); L-BFGS-style optimisers that
@@ -157,12 +159,33 @@ def calibrate(
     needs_value = isinstance(opt, optax.GradientTransformationExtraArgs)
 
     def build(cap: int):
-        loss = make_loss(cap)
+        made = make_loss(cap)
+        if isinstance(made, tuple):
+            # (forward, objective): the loss is objective(forward(params)). Evaluated in two
+            # passes: the forward series, the objective's value and its cotangent on the
+            # series, then the rollout's vector-Jacobian product with that cotangent (one
+            # more forward inside the backward pass). One jitted value_and_grad of the whole
+            # loss returned an exact zero gradient for the windowed height loss at 2,600
+            # steps (float32 and float64), while jax.grad of the same series' samples was
+            # right; the two-pass form is what the gradient checks measure.
+            forward, objective = made
+            fwd_u = jax.jit(lambda u: forward(_from_u(params0, u)))
+            obj = jax.jit(jax.value_and_grad(objective, has_aux=True))
+            lin = jax.jit(jax.grad(
+                lambda u, ct: jnp.sum(ct * forward(_from_u(params0, u)))))
 
-        def f_u(u):
-            return loss(_from_u(params0, u))
+            def vg(u):
+                series = fwd_u(u)
+                (val, aux), ct = obj(series)
+                return (val, aux), lin(u, ct)
 
-        vg = jax.jit(jax.value_and_grad(f_u, has_aux=True))
+            def f_u(u):
+                return objective(forward(_from_u(params0, u)))
+        else:
+            def f_u(u):
+                return made(_from_u(params0, u))
+
+            vg = jax.jit(jax.value_and_grad(f_u, has_aux=True))
         value_fn = (lambda u: f_u(u)[0]) if needs_value else None
         upd = jax.jit(lambda g, s, u, v: opt.update(g, s, u, value=v, grad=g,
                                                       value_fn=value_fn)
@@ -270,14 +293,12 @@ def calibrate_stroke(
     cap = capacity if capacity is not None else size(p0)
     log_t = math.log(target)
 
+    def objective(eta: Array):
+        h = wave_height(eta[:, g], first, per, periods)
+        return 0.5 * (jnp.log(h) - log_t) ** 2, {"height": h, "height_error": h / target - 1}
+
     def make_loss(cap: int):
-        run = make_rollout(scene, cap)
-
-        def loss(p: Params):
-            h = wave_height(run(p)[:, g], first, per, periods)
-            return 0.5 * (jnp.log(h) - log_t) ** 2, {"height": h, "height_error": h / target - 1}
-
-        return loss
+        return make_rollout(scene, cap), objective
 
     def stop(_loss, aux):
         return abs(aux["height_error"]) <= tol
@@ -325,15 +346,13 @@ def calibrate_delta(
     n = ref.shape[0]
     norm = jnp.sum(ref[first_sample:] ** 2)
 
+    def objective(eta: Array):
+        r = eta[first_sample:] - ref[first_sample:]
+        val = jnp.sum(r * r) / norm
+        return val, {"misfit": jnp.sqrt(val)}
+
     def make_loss(cap: int):
-        run = make_rollout(scene, cap, n_samples=n)
-
-        def loss(p: Params):
-            r = run(p)[first_sample:] - ref[first_sample:]
-            val = jnp.sum(r * r) / norm
-            return val, {"misfit": jnp.sqrt(val)}
-
-        return loss
+        return make_rollout(scene, cap, n_samples=n), objective
 
     # L-BFGS without a line search: one gradient per iteration; its first step is at most 1
     # in log delta (optax caps it by the gradient norm), later steps use the secant curvature.

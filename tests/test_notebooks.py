@@ -9,7 +9,7 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
-OURS = ("quickstart.ipynb", "stokes2_validation.ipynb")
+OURS = ("quickstart.ipynb", "stokes2_validation.ipynb", "calibration.ipynb")
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
