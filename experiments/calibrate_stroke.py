@@ -39,6 +39,8 @@ def main() -> None:
     ap.add_argument("--start-gain", type=float, default=0.8)
     ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--tol", type=float, default=0.005)
+    ap.add_argument("--truncate", type=float, default=1.0,
+                    help="truncated back-propagation horizon (s); 0 for the exact gradient")
     args = ap.parse_args()
     scene = load_scene("small_flume", dict(parse_override(s) for s in args.sets))
     if scene["solver.dtype"] == "float64":
@@ -53,7 +55,8 @@ def main() -> None:
 
     t0 = time.perf_counter()
     res = calibrate_stroke(scene, args.gauge, target, start_gain=args.start_gain,
-                           iterations=args.iterations, tol=args.tol, progress=show)
+                           iterations=args.iterations, tol=args.tol, progress=show,
+                           truncate=args.truncate or None)
     wall = time.perf_counter() - t0
     g = list(scene["gauges.x"]).index(args.gauge)
 
@@ -74,6 +77,7 @@ def main() -> None:
     out = {
         "scene": "small_flume", "overrides": args.sets, "gauge_x": args.gauge,
         "target_height": target, "start_gain": args.start_gain, "tol": args.tol,
+        "truncate_s": args.truncate or None, "dtype": scene["solver.dtype"],
         "fitted_gain": float(res.params.stroke_gain), "converged": res.converged,
         "iterations": last["iteration"], "final_height": last["aux"]["height"],
         "final_height_error": last["aux"]["height_error"],

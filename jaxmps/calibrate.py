@@ -268,6 +268,7 @@ def calibrate_stroke(
     params0: Params | None = None,
     iterations: int = 10,
     tol: float = 0.005,
+    truncate: float | None = 1.0,
     optimizer: Any = None,
     capacity: int | None = None,
     margin: float = 1.25,
@@ -278,6 +279,13 @@ def calibrate_stroke(
 
     Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` updates. History rows
     carry ``aux`` = {height (m), height_error (relative)}.
+
+    ``truncate`` (s): back-propagate through at most this much of the past (truncated
+    back-propagation, :func:`jaxmps.rollout.make_rollout`'s ``truncate_samples``); None for
+    the exact gradient. Measured on ``small_flume`` in float64: the exact gradient of the
+    steady-window height at 5.2 s had the wrong sign (d log H / d log g = -0.83, where the
+    height grows with the stroke), so the default keeps 1 s, over which the gauges respond
+    linearly to the parameters.
     """
     if scene.type != "flume" or not scene.has_wavemaker:
         raise ValueError(f"scene: {scene.name!r} has no wavemaker; stroke calibration needs a "
@@ -297,8 +305,14 @@ def calibrate_stroke(
         h = wave_height(eta[:, g], first, per, periods)
         return 0.5 * (jnp.log(h) - log_t) ** 2, {"height": h, "height_error": h / target - 1}
 
+    k_trunc = None
+    if truncate is not None:
+        if not truncate > 0:
+            raise ValueError(f"truncate: {truncate!r}; allowed: > 0 s or None")
+        k_trunc = max(1, round(truncate / scene["gauges.interval"]))
+
     def make_loss(cap: int):
-        return make_rollout(scene, cap), objective
+        return make_rollout(scene, cap, truncate_samples=k_trunc), objective
 
     def stop(_loss, aux):
         return abs(aux["height_error"]) <= tol

@@ -56,7 +56,8 @@ def _raise_overflow(flag, capacity: int) -> None:
 
 def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
                  model: Model | None = None, *, levels: int = 1,
-                 save_pressure: bool = True) -> Callable[[Params], Array]:
+                 save_pressure: bool = True,
+                 truncate_samples: int | None = None) -> Callable[[Params], Array]:
     """A pure function ``params -> eta (T, G)`` with a fixed neighbour ``capacity``.
 
     ``n_samples`` defaults to the scene's duration in gauge samples. Reverse-mode memory and
@@ -70,11 +71,21 @@ def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
     - ``save_pressure``: the recomputation keeps each step's PPE solution (N floats per step,
       named ``ppe_pressure`` in the step) instead of solving the PPE again; with
       ``levels=2`` only within the block being differentiated.
+    - ``truncate_samples=K``: truncated back-propagation. The state's gradient is stopped
+      every K samples, so a reading's gradient accounts for the parameters' effect over at
+      most the last K samples (the paddle moves with the traced gain throughout). The
+      particle dynamics amplify perturbations (``experiments/horizon_smoothness.py``): beyond
+      a second or two the exact gradient of a gauge series is dominated by that growth and
+      can even have the wrong sign, while the truncated one keeps the direct response.
+      Forward values are unchanged. Only with ``levels=1``.
     """
     if not scene.has_gauges:
         raise ValueError("gauges.x: a rollout needs at least one gauge")
     if levels not in (1, 2):
         raise ValueError(f"levels: {levels!r}; allowed: 1 or 2")
+    if truncate_samples is not None and (levels != 1 or int(truncate_samples) < 1):
+        raise ValueError(f"truncate_samples: {truncate_samples!r}; allowed: an integer >= 1, "
+                         "with levels=1")
     m = model if model is not None else _cached_model(scene)
     step, sample = m.make_step(), m.make_sample()
     se = m.sample_every
@@ -118,7 +129,21 @@ def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
             return jax.lax.scan(one_sample, carry, None, length=length)
 
         carry = (state, nbrs0)
-        if levels == 1:
+        if truncate_samples is not None:
+            kk = int(truncate_samples)
+            n_tb, rest_t = divmod(n_samples, kk)
+
+            def tblock(c, _):
+                c = (jax.lax.stop_gradient(c[0]), c[1])
+                return samples(c, kk)
+
+            carry, readings = jax.lax.scan(tblock, carry, None, length=n_tb)
+            readings = readings.reshape(n_tb * kk, -1)
+            if rest_t:
+                carry = (jax.lax.stop_gradient(carry[0]), carry[1])
+                carry, tail = samples(carry, rest_t)
+                readings = jnp.concatenate([readings, tail])
+        elif levels == 1:
             carry, readings = samples(carry, n_samples)
         else:
             block = jax.checkpoint(lambda c, _: samples(c, per_block))

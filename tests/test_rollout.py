@@ -69,3 +69,48 @@ def test_vmap_over_params_equals_single_runs():
         # eta is a column reading (about the depth, 0.3 m) minus its initial value: float32
         # agreement is judged relative to that reading, 1e-5 of it (a few ulps of 0.3 m).
         assert np.abs(etas[k] - single).max() <= 1e-5 * depth
+
+
+def test_checkpoint_plans_and_truncation_keep_the_forward_and_the_first_block_gradient():
+    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.2})
+    p0 = default_params(scene)
+    capacity = Runner(scene).run(p0).capacity + 8
+    exact = make_rollout(scene, capacity)
+    eta = np.asarray(jax.jit(exact)(p0))
+
+    def parts(run):  # d/d stroke_gain of the first-block readings' sum and of the rest
+        def f(p):
+            e = run(p)
+            return jnp.stack([jnp.sum(e[:5]), jnp.sum(e[5:])])
+        return np.asarray(jax.jit(jax.jacrev(f))(p0).stroke_gain)
+
+    ref = parts(exact)
+    for kw in ({"levels": 2}, {"save_pressure": False}, {"truncate_samples": 5}):
+        run = make_rollout(scene, capacity, **kw)
+        assert np.array_equal(np.asarray(jax.jit(run)(p0)), eta), kw  # forward unchanged
+        got = parts(run)
+        if "truncate_samples" in kw:
+            # Readings of the first block (samples 1..5) see the whole past: exact gradient;
+            # later readings lose the part that flows back through the cut.
+            assert got[0] == pytest.approx(ref[0], rel=1e-4)
+            assert got[1] != pytest.approx(ref[1], rel=1e-2)
+        else:
+            # Same derivative, another recomputation order: float32 round-off only.
+            assert np.allclose(got, ref, rtol=1e-4), kw
+    with pytest.raises(ValueError, match="truncate_samples"):
+        make_rollout(scene, capacity, levels=2, truncate_samples=5)
+
+
+def test_jacfwd_equals_grad():
+    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.1})
+    p0 = default_params(scene)
+    run = make_rollout(scene, Runner(scene).run(p0).capacity + 8)
+
+    def loss(p):
+        return jnp.sum(run(p) ** 2) * 1e6
+
+    fwd, rev = jax.jit(jax.jacfwd(loss))(p0), jax.jit(jax.grad(loss))(p0)
+    for name in ("stroke_gain", "delta"):
+        # Forward and reverse mode of the same float32 program: round-off apart.
+        assert float(getattr(fwd, name)) == pytest.approx(float(getattr(rev, name)),
+                                                          rel=1e-3), name
