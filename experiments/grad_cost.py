@@ -3,7 +3,7 @@
 For the ``small_flume`` scene (float32) at 1,000, 2,000 and 4,000 steps and each checkpoint
 plan of :func:`jaxmps.rollout.make_rollout` (``levels`` 1 or 2, ``save_pressure`` on or off):
 the wall time of the jitted forward rollout and of ``jax.value_and_grad`` of a loss on it (each
-compiled ahead of time, then timed on a second call, alternating forward and gradient three
+compiled ahead of time, then timed on a second call, alternating forward and gradient ``--repeat``
 times and keeping the fastest of each, because the machine is shared), their ratio, XLA's
 buffer assignment of the gradient program (``memory_analysis``: temporary plus argument and
 output bytes, the peak device memory XLA plans) and the process's peak resident memory. Each
@@ -47,7 +47,7 @@ c_g = time.perf_counter() - t
 ma = grad.memory_analysis()
 fwd(p0).block_until_ready(); jax.block_until_ready(grad(p0))
 tf, tg = [], []
-for _ in range(3):
+for _ in range(int(sys.argv[4]) if len(sys.argv) > 4 else 3):
     t = time.perf_counter(); fwd(p0).block_until_ready(); tf.append(time.perf_counter() - t)
     t = time.perf_counter(); jax.block_until_ready(grad(p0)); tg.append(time.perf_counter() - t)
 v, g = grad(p0)
@@ -67,6 +67,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, nargs="+", default=[1000, 2000, 4000])
     ap.add_argument("--configs", default="all", help="'all' or e.g. '1:1,2:1' (levels:save)")
+    ap.add_argument("--repeat", type=int, default=3, help="timed calls of each (fastest kept)")
     args = ap.parse_args()
     configs = CONFIGS if args.configs == "all" else [
         (int(a), b == "1") for a, b in (c.split(":") for c in args.configs.split(","))]
@@ -74,7 +75,8 @@ def main() -> None:
     for steps in args.steps:
         for levels, save in configs:
             out = subprocess.run([sys.executable, "-c", ONE, str(steps), str(levels),
-                                  "1" if save else "0"], capture_output=True, text=True)
+                                  "1" if save else "0", str(args.repeat)],
+                                 capture_output=True, text=True)
             if out.returncode != 0:
                 raise SystemExit(out.stderr[-3000:])
             row = json.loads(out.stdout.strip().splitlines()[-1])
