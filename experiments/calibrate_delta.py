@@ -7,10 +7,10 @@ L-BFGS, one gradient per iteration) until an update changes delta by less than 0
 experiments/results/calibrate_delta.json with the iteration history.
 
 Float64 with a tight CG tolerance over a 1 s horizon, because the misfit must be smooth in
-delta at the scale of the fit: measured on this scene (experiments/gradcheck.py, its
-``smoothness`` section), a relative change of 1e-6 in delta moves the float32 series by
-0.14 % at 1 s (CG tolerance and float32 round-off), while float64 responds linearly
-from 1e-6 to 1e-1 at 1 s; at 4 s even float64 is no longer linear at 1e-4.
+delta at the scale of the fit: measured on this scene (one-off probes; the same study as a
+script is experiments/horizon_smoothness.py), a relative change of 1e-6 in delta moves the
+float32 series by 0.14 % at 1 s (CG tolerance and float32 round-off), while float64
+responds linearly from 1e-6 to 1e-1 at 1 s; at 4 s even float64 is no longer linear at 1e-4.
 
     python experiments/calibrate_delta.py [--start 0.01] [--duration 1.0]
 """
