@@ -28,7 +28,7 @@ from jax import Array
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from jaxmps.rollout import RolloutOverflowError, _cached_model, make_rollout
+from jaxmps.rollout import _cached_model, is_overflow_error, make_rollout
 from jaxmps.scene import Scene
 from jaxmps.state import Params
 
@@ -115,9 +115,7 @@ def batch_rollout(
             out.block_until_ready()
             return out[:b]
         except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
-            overflow = isinstance(err, RolloutOverflowError) or \
-                "neighbour list overflowed" in str(err)
-            if not overflow or attempt == retries:
+            if not is_overflow_error(err) or attempt == retries:
                 raise
             cap = int(cap * 1.5) + 2
     raise AssertionError("unreachable")

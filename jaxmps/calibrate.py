@@ -36,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from jaxmps.rollout import RolloutOverflowError, make_rollout
+from jaxmps.rollout import is_overflow_error, make_rollout
 from jaxmps.scene import Scene
 from jaxmps.state import Params
 from jaxmps.step import default_params
@@ -116,10 +116,6 @@ def _to_u(params: Params, fit: Sequence[str]) -> dict[str, Array]:
 
 def _from_u(params: Params, u: dict[str, Array]) -> Params:
     return params.replace(**{k: jnp.exp(v) for k, v in u.items()})
-
-
-def _is_overflow(err: BaseException) -> bool:
-    return isinstance(err, RolloutOverflowError) or "neighbour list overflowed" in str(err)
 
 
 def calibrate(
@@ -203,7 +199,7 @@ def calibrate(
             (loss, aux), g = vg(u)
             loss = float(loss)
         except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
-            if not _is_overflow(err) or resize is None:
+            if not is_overflow_error(err) or resize is None:
                 raise
             capacity = max(resize(_from_u(params0, u)), capacity + 2)
             result.capacity = capacity

@@ -47,6 +47,12 @@ def _cached_model(scene: Scene) -> Model:
     return _MODELS[key]
 
 
+def is_overflow_error(err: BaseException) -> bool:
+    """Whether ``err`` is a rollout's neighbour overflow (raised in a callback, XLA may wrap it
+    in its own runtime error, which keeps the message)."""
+    return isinstance(err, RolloutOverflowError) or "neighbour list overflowed" in str(err)
+
+
 def _raise_overflow(flag, capacity: int) -> None:
     if np.any(np.asarray(flag)):  # one flag, or one per member under vmap
         raise RolloutOverflowError(
