@@ -10,7 +10,7 @@ batch. Each timing is the fastest of ``--repeat`` calls after a compile call.
 
 Writes experiments/results/batch_throughput.json.
 
-    python experiments/batch_throughput.py [--duration 2.0] [--devices 4]
+    python experiments/batch_throughput.py [--duration 1.0] [--devices 4]
 """
 
 from __future__ import annotations
@@ -60,11 +60,13 @@ def plain_update_model(scene):
     return replace(m, plan=replace(plan, maybe_rebuild=maybe))
 
 
-def rebuild_count(scene, model, batch, capacity: int) -> int:
-    """Rebuilds of the batch's lists over the run (reference-position changes)."""
+def rebuild_counter(scene, model, capacity: int):
+    """A jitted ``batch -> rebuilds``: the steps at which any member's list was rebuilt (its
+    reference positions changed). One compile per batch shape."""
     step = model.make_step()
     nbrs0 = model.plan.allocate(jnp.asarray(model.particles.position, model.dtype),
                                 extra_capacity=max(0, capacity - 1))
+    n = int(round(scene["time.duration"] / model.dt))
 
     def member(p):
         s = model.initial_state(p, nbrs=nbrs0)
@@ -75,12 +77,11 @@ def rebuild_count(scene, model, batch, capacity: int) -> int:
             changed = jnp.any(nb2.reference_position != nb.reference_position)
             return (s2, nb2), changed
 
-        n = int(round(scene["time.duration"] / model.dt))
         _, ch = jax.lax.scan(body, (s, nbrs0), None, length=n)
         return ch
 
-    ch = jax.jit(jax.vmap(member))(batch)
-    return int(np.asarray(ch).any(axis=0).sum())
+    counted = jax.jit(jax.vmap(member))
+    return lambda batch: int(np.asarray(counted(batch)).any(axis=0).sum())
 
 
 SHARDED = r"""
@@ -107,7 +108,7 @@ print(json.dumps({"devices": len(jax.devices()), "max_diff": float(np.abs(a - b)
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--devices", type=int, default=4)
     args = ap.parse_args()
@@ -126,10 +127,11 @@ def main() -> None:
     singles = np.stack([np.asarray(run(p)) for p in members])
     batched = np.asarray(batch_rollout(scene, batch, capacity=cap))
     model = make_model(scene)
-    shared = rebuild_count(scene, model, batch, cap)
-    per_member = [rebuild_count(scene, model, jax.tree_util.tree_map(
-        lambda x, k=k: x[k:k + 1], batch), cap) for k in range(8)]
-    naive_count = rebuild_count(scene, plain_update_model(scene), batch, cap)
+    count = rebuild_counter(scene, model, cap)
+    shared = count(batch)
+    per_member = [count(jax.tree_util.tree_map(lambda x, k=k: x[k:k + 1], batch))
+                  for k in range(8)]
+    naive_count = rebuild_counter(scene, plain_update_model(scene), cap)(batch)
     n = make_model(scene).n
     steps = int(round(args.duration / scene["time.dt"]))
     out = {

@@ -2,8 +2,9 @@
 
 A synthetic reference run of the ``small_flume`` scene at delta_true = 0.005 gives the gauge
 series (T, G); the calibration starts 2x off (delta = 0.01, and 0.0025 with --start) and fits
-delta to that series by the normalised least-squares misfit (jaxmps.calibrate.calibrate_delta,
-L-BFGS, one gradient per iteration) until an update changes delta by less than 0.1 %. Writes
+delta to that series by the normalised least-squares misfit (jaxmps.calibrate.calibrate_delta:
+Gauss-Newton with the series' forward-mode derivative, a step that raises the misfit halved)
+until the Gauss-Newton step is below 0.1 % of delta. Writes
 experiments/results/calibrate_delta.json with the iteration history.
 
 Float64 with a tight CG tolerance over a 1 s horizon, because the misfit must be smooth in

@@ -3,10 +3,12 @@ height at a gauge of the ``small_flume`` scene to its design height (0.06 m), at
 optimiser iterations, then check the fitted gain with an independent forward run of the driver
 (the zero-crossing height the command line reports).
 
-The loss is 0.5 (log H - log H_target)^2 in u = log stroke_gain with ``optax.sgd(1.0)``: the
-height is nearly proportional to the stroke, so each step is close to a Newton step
-(jaxmps.calibrate). Writes experiments/results/calibrate_stroke.json with the iteration
-history (loss, stroke_gain, height, gradient, wall time) and calibrate_stroke.png.
+The residual is log H - log H_target in u = log stroke_gain, minimised by Gauss-Newton
+(jaxmps.calibrate.calibrate_stroke: the height's derivative in forward mode, truncated to the
+last 1 s by default; a step that raises the loss is halved). Every evaluation, rejected steps
+included, counts as an iteration. Writes experiments/results/calibrate_stroke.json with the
+iteration history (loss, stroke_gain, height, gradient, accepted, wall time) and
+calibrate_stroke.png.
 
     python experiments/calibrate_stroke.py [--set key=value ...] [--gauge 0.6]
 """
@@ -27,7 +29,7 @@ from _common import RESULTS, machine, write_json  # noqa: E402
 
 from jaxmps import load_scene, metrics  # noqa: E402
 from jaxmps.analysis import window  # noqa: E402
-from jaxmps.calibrate import calibrate_stroke  # noqa: E402
+from jaxmps.calibrate import calibrate_stroke, height_window, wave_height  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.simulate import Runner  # noqa: E402
 
@@ -51,7 +53,9 @@ def main() -> None:
         a = row["aux"]
         print(f"it {row['iteration']:2d} gain {row['params']['stroke_gain']:.5f} "
               f"H {a['height']:.5f} ({100 * a['height_error']:+.2f} %) loss {row['loss']:.3e} "
-              f"dL/dg {row['grad']['stroke_gain']:+.3e} {row['wall_s']:.0f} s", flush=True)
+              f"dL/dg {row['grad']['stroke_gain']:+.3e} "
+              f"{'accepted' if row['accepted'] else 'rejected'} {row['wall_s']:.0f} s",
+              flush=True)
 
     t0 = time.perf_counter()
     res = calibrate_stroke(scene, args.gauge, target, start_gain=args.start_gain,
@@ -70,16 +74,21 @@ def main() -> None:
         w0, w1 = window(scene, args.gauge, float(t[-1]))
         m = metrics.window_mask(t, w0, w1)
         zc = metrics.mean_wave_height(t[m], eta[m])
+        n_waves = int(metrics.zero_down_crossing_heights(t[m], eta[m]).size)
+        # The calibration's own estimator on the driver's series (its t = 0 row dropped).
+        mm = float(wave_height(jnp.asarray(eta[1:]), *height_window(scene, args.gauge)))
         checks[label] = {"stroke_gain": p, "height_zero_crossing": zc,
                          "height_error": (zc - target) / target if np.isfinite(zc) else None,
+                         "zero_crossing_waves": n_waves, "height_max_min": mm,
+                         "height_max_min_error": (mm - target) / target,
                          "window": [w0, w1]}
-    last = res.history[-1]
+    last = [r for r in res.history if r["accepted"]][-1]  # the fitted point
     out = {
         "scene": "small_flume", "overrides": args.sets, "gauge_x": args.gauge,
         "target_height": target, "start_gain": args.start_gain, "tol": args.tol,
         "truncate_s": args.truncate or None, "dtype": scene["solver.dtype"],
         "fitted_gain": float(res.params.stroke_gain), "converged": res.converged,
-        "iterations": last["iteration"], "final_height": last["aux"]["height"],
+        "iterations": res.history[-1]["iteration"], "final_height": last["aux"]["height"],
         "final_height_error": last["aux"]["height_error"],
         "acceptance": "within 1 % of the target height in at most 10 iterations",
         "within_1_percent": abs(last["aux"]["height_error"]) <= 0.01
@@ -99,11 +108,16 @@ def plot(out: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     h = out["history"]
-    it = [r["iteration"] for r in h]
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
-    ax[0].plot(it, [r["params"]["stroke_gain"] for r in h], "o-")
+    for ok, style, label in ((True, "o-", "accepted"), (False, "x", "rejected (halved)")):
+        rows = [r for r in h if r["accepted"] == ok]
+        if not rows:
+            continue
+        it = [r["iteration"] for r in rows]
+        ax[0].plot(it, [r["params"]["stroke_gain"] for r in rows], style, label=label)
+        ax[1].plot(it, [100 * r["aux"]["height_error"] for r in rows], style, label=label)
     ax[0].set(xlabel="iteration", ylabel="stroke_gain", title="paddle stroke gain")
-    ax[1].plot(it, [100 * r["aux"]["height_error"] for r in h], "o-")
+    ax[0].legend()
     ax[1].axhspan(-1, 1, color="0.9", label="within 1 %")
     ax[1].set(xlabel="iteration", ylabel="height error (%)",
               title=f"wave height at x = {out['gauge_x']} m")

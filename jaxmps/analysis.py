@@ -36,7 +36,8 @@ def window(scene: Scene, x: float, t_end: float) -> tuple[float, float]:
 
 def score_gauges(scene: Scene, t: np.ndarray, eta: np.ndarray) -> list[dict]:
     """Per gauge: x, window, R, RMSE (m), height (m), height_error (relative to wave.height),
-    and the same R/RMSE after fitting the phase (the phase lag in s is reported)."""
+    and the same R/RMSE after fitting the phase. ``phase_lag_s`` is the shift d (s) for which
+    theory(t - d) fits best: negative when the simulated wave arrives early (runs ahead)."""
     out = []
     case = wave_case(scene)
     for g, x in enumerate(scene["gauges.x"]):

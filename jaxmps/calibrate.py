@@ -1,26 +1,33 @@
 """Calibration: fit traced ``Params`` to gauge targets by gradient descent through the rollout.
 
 Owns the calibration losses, the optimiser loop (optax) and its per-iteration history; the
-gradients come from :mod:`jaxmps.rollout` (reverse mode through the whole simulation, the PPE
-by its implicit adjoint). Parameters are fitted in log space, u = log p, because both
-``stroke_gain`` and ``delta`` are positive scale factors.
+derivatives come from :mod:`jaxmps.rollout` (forward or reverse mode through the whole
+simulation, the PPE by its implicit adjoint). Parameters are fitted in log space, u = log p,
+because both ``stroke_gain`` and ``delta`` are positive scale factors.
 
-Two ready-made problems:
+Two ready-made problems, both least squares solved by Gauss-Newton (:func:`calibrate`
+``method="gauss-newton"``: the series' derivative in forward mode, one tangent per parameter;
+the step H^-1 g with the positive curvature H = 2 J^T J handed to ``optax.sgd(1.0)``; a step
+that does not lower the loss is halved):
 
 - :func:`calibrate_stroke`: find the ``stroke_gain`` for which the mean wave height at a gauge
-  equals a target (by default the scene's ``wave.height``). The loss is
-  0.5 (log H(g) - log H_target)^2. The height is nearly proportional to the stroke, so in
-  u = log g the loss is nearly 0.5 (u - u*)^2 and plain gradient descent with step 1
-  (``optax.sgd(1.0)``, the default) is a Newton step: it converges in 2-3 iterations.
+  equals a target (by default the scene's ``wave.height``); residual log H(g) - log H_target.
+  The height is nearly proportional to the stroke, so in u = log g the residual is nearly
+  linear and a Gauss-Newton step lands close to the answer. With the default truncated
+  derivative (1 s; see :func:`calibrate_stroke`) the slope is under-estimated, the full step
+  overshoots, and the halving takes it back.
 - :func:`calibrate_delta`: recover ``delta`` from a reference elevation series (T, G) by the
-  normalised least-squares misfit sum (eta - eta_ref)^2 / sum eta_ref^2; default optimiser
-  L-BFGS (``optax.lbfgs``; its secant curvature adapts to the misfit's unknown scale).
+  normalised least-squares misfit sum (eta - eta_ref)^2 / sum eta_ref^2.
 
 The wave height used here (:func:`wave_height`) is the mean over whole periods of (max - min)
 of the sampled series: smooth almost everywhere in the particle positions, equal to the
-crest-to-trough height for regular waves, and within the sampling error (1 - cos(pi dt_s/T))
-of the zero-crossing height of :func:`jaxmps.metrics.mean_wave_height` that the command line
-reports.
+crest-to-trough height for regular waves, and for regular waves within the sampling error
+(1 - cos(pi dt_s/T)) of the zero-crossing height of :func:`jaxmps.metrics.mean_wave_height`
+that the command line reports. The two average different waves, though: max - min takes every
+whole period from the window's start, the zero-crossing mean only the waves whose two
+down-crossings fall inside it. On ``small_flume`` at 5.2 s (two periods in the window, waves
+of 0.0631 and 0.0569 m) they gave 0.0600 and 0.0574 m (one wave) for the same series: use a
+record long enough for several waves when the two must agree.
 """
 
 from __future__ import annotations
@@ -130,6 +137,8 @@ def calibrate(
     xtol: float | None = None,
     progress: Callable[[dict[str, Any]], None] | None = None,
     resize: Callable[[Params], int] | None = None,
+    method: str = "gradient",
+    max_backtracks: int = 4,
 ) -> Calibration:
     """Minimise a rollout loss over the ``fit`` fields of ``params0`` (in log space) with optax.
 
@@ -142,17 +151,35 @@ def calibrate(
     need ``value`` / ``value_fn`` get them. At most ``iterations`` updates; ``stop(loss, aux)``
     ends the loop early (``converged``), as does an update smaller than ``xtol`` in every
     log parameter (relative change). ``progress(row)`` sees every history row.
+
+    ``method="gauss-newton"`` is for least-squares losses: ``make_loss(capacity)`` returns
+    ``(forward, residual)`` with ``residual(series) -> (r, aux)`` and loss = sum r^2. Each
+    evaluation takes the rollout's Jacobian in forward mode (``jax.jacfwd``: one tangent per
+    fitted parameter, no reverse-mode memory), the gradient g = 2 J^T r and the Gauss-Newton
+    curvature H = 2 J^T J (positive by construction, where the secant curvature of L-BFGS can
+    be negative on a rough loss), and hands optax the preconditioned gradient H^-1 g, so
+    ``optax.sgd(1.0)`` (the default) takes the Gauss-Newton step. A step that does not lower
+    the loss is rejected (its row has ``accepted`` False) and halved, at most
+    ``max_backtracks`` times in a row; the loop then stops unconverged. Every evaluation,
+    accepted or not, counts towards ``iterations``. (That halving is the line search: optax
+    line-search optimisers, which need a loss function, are not for this method.)
     """
     import optax
 
     bad = [k for k in fit if k not in _FITTABLE]
     if bad or not fit:
         raise ValueError(f"fit: {list(fit)!r}; allowed: a non-empty subset of {_FITTABLE}")
+    if method not in ("gradient", "gauss-newton"):
+        raise ValueError(f"method: {method!r}; allowed: 'gradient' or 'gauss-newton'")
     for k in fit:
         if not float(getattr(params0, k)) > 0:
             raise ValueError(f"{k}: {float(getattr(params0, k))!r} must be > 0 to calibrate")
     opt = optimizer if optimizer is not None else optax.sgd(1.0)
     needs_value = isinstance(opt, optax.GradientTransformationExtraArgs)
+    if method == "gauss-newton":
+        return _gauss_newton(make_loss, params0, tuple(fit), capacity=capacity, opt=opt,
+                             iterations=iterations, stop=stop, xtol=xtol,
+                             progress=progress, resize=resize, max_backtracks=max_backtracks)
 
     def build(cap: int):
         made = make_loss(cap)
@@ -233,6 +260,113 @@ def calibrate(
     return result
 
 
+def _gauss_newton(make_loss, params0: Params, fit: tuple[str, ...], *, capacity: int, opt,
+                  iterations: int, stop, xtol, progress, resize,
+                  max_backtracks: int) -> Calibration:
+    """The ``method="gauss-newton"`` loop of :func:`calibrate` (see there)."""
+    import optax
+
+    def build(cap: int):
+        made = make_loss(cap)
+        if not (isinstance(made, tuple) and len(made) == 2):
+            raise TypeError("make_loss: with method='gauss-newton' it must return "
+                            "(forward, residual)")
+        forward, residual = made
+
+        def fwd_u(u):
+            series = forward(_from_u(params0, u))
+            return series, series
+
+        jac = jax.jit(jax.jacfwd(fwd_u, has_aux=True))
+
+        def evaluate(series, tangents):
+            (r, aux) = residual(series)
+            jr = {k: jax.jvp(lambda s: residual(s)[0], (series,), (tangents[k],))[1]
+                  for k in fit}
+            loss = jnp.sum(r * r)
+            g = {k: 2.0 * jnp.sum(r * jr[k]) for k in fit}
+            h = jnp.stack([jnp.stack([2.0 * jnp.sum(jr[a] * jr[b]) for b in fit])
+                           for a in fit])
+            return loss, aux, g, h
+
+        ev = jax.jit(evaluate)
+
+        def value(u):
+            tangents, series = jac(u)
+            return ev(series, tangents)
+
+        return value
+
+    value = build(capacity)
+    state = opt.init({k: jnp.zeros(()) for k in fit})
+    result = Calibration(params=params0, capacity=capacity)
+    t_start = time.perf_counter()
+    u = _to_u(params0, fit)
+    best = None  # (loss, u) of the last accepted point
+    step = None  # the update proposed from it (halved after each rejection)
+    it, rejected = 0, 0
+    while True:
+        try:
+            loss, aux, g, h = value(u)
+            loss = float(loss)
+        except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
+            if not is_overflow_error(err) or resize is None:
+                raise
+            capacity = max(resize(_from_u(params0, u)), capacity + 2)
+            result.capacity = capacity
+            value = build(capacity)
+            continue
+        p = _from_u(params0, u)
+        g_n = [float(g[k]) for k in fit]
+        accepted = best is None or loss < best[0]
+        row = {
+            "iteration": it, "loss": loss,
+            "params": {k: float(getattr(p, k)) for k in fit},
+            "grad": {k: float(g[k]) / float(getattr(p, k)) for k in fit},
+            "grad_norm": float(math.sqrt(sum(x * x for x in g_n))),
+            "wall_s": time.perf_counter() - t_start,
+            "aux": {k: float(v) for k, v in aux.items()},
+            "accepted": accepted,
+        }
+        if not all(math.isfinite(x) for x in (loss, row["grad_norm"])):
+            raise FloatingPointError(f"calibration: non-finite loss or gradient at "
+                                     f"iteration {it}: {row}")
+        result.history.append(row)
+        if progress is not None:
+            progress(row)
+        if accepted:
+            rejected = 0
+            best = (loss, u)
+            result.params = p
+            if stop is not None and stop(loss, row["aux"]):
+                result.converged = True
+                break
+            hm = np.asarray(h, dtype=np.float64)
+            ridge = 1e-12 * max(float(np.trace(hm)), 1e-300)
+            d = np.linalg.solve(hm + ridge * np.eye(len(fit)), np.asarray(g_n))
+            pre = {k: jnp.asarray(d[i], u[k].dtype) for i, k in enumerate(fit)}
+            updates, state = (opt.update(pre, state, u, value=jnp.asarray(loss))
+                              if isinstance(opt, optax.GradientTransformationExtraArgs)
+                              else opt.update(pre, state, u))
+            step = {k: updates[k] for k in fit}
+            # The Gauss-Newton step is the predicted distance to the minimum (in log p):
+            # below xtol the point is converged without another evaluation.
+            row["step"] = {k: float(v) for k, v in step.items()}
+            if xtol is not None and max(abs(v) for v in row["step"].values()) < xtol:
+                result.converged = True
+                break
+        else:
+            rejected += 1
+            if rejected > max_backtracks:
+                break
+            step = {k: 0.5 * v for k, v in step.items()}
+        if it == iterations:
+            break
+        u = optax.apply_updates(best[1], step)
+        it += 1
+    return result
+
+
 def _forward_capacity(scene: Scene, margin: float) -> Callable[[Params], int]:
     from jaxmps.rollout import _cached_model
     from jaxmps.simulate import Runner
@@ -273,8 +407,10 @@ def calibrate_stroke(
     """Fit ``stroke_gain`` so the mean wave height at ``gauge`` (an x in m from the paddle's
     mean face, or an index) equals ``target_height`` (m; default the scene's ``wave.height``).
 
-    Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` updates. History rows
-    carry ``aux`` = {height (m), height_error (relative)}.
+    Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` evaluations. Loss
+    (log H - log H_target)^2, by Gauss-Newton (:func:`calibrate` ``method="gauss-newton"``;
+    ``optimizer`` receives the Gauss-Newton direction, default ``optax.sgd(1.0)``). History
+    rows carry ``aux`` = {height (m), height_error (relative)}, ``accepted`` and ``step``.
 
     ``truncate`` (s): back-propagate through at most this much of the past (truncated
     back-propagation, :func:`jaxmps.rollout.make_rollout`'s ``truncate_samples``); None for
@@ -297,9 +433,9 @@ def calibrate_stroke(
     cap = capacity if capacity is not None else size(p0)
     log_t = math.log(target)
 
-    def objective(eta: Array):
+    def residual(eta: Array):
         h = wave_height(eta[:, g], first, per, periods)
-        return 0.5 * (jnp.log(h) - log_t) ** 2, {"height": h, "height_error": h / target - 1}
+        return (jnp.log(h) - log_t)[None], {"height": h, "height_error": h / target - 1}
 
     k_trunc = None
     if truncate is not None:
@@ -308,13 +444,14 @@ def calibrate_stroke(
         k_trunc = max(1, round(truncate / scene["gauges.interval"]))
 
     def make_loss(cap: int):
-        return make_rollout(scene, cap, truncate_samples=k_trunc), objective
+        return make_rollout(scene, cap, truncate_samples=k_trunc), residual
 
     def stop(_loss, aux):
         return abs(aux["height_error"]) <= tol
 
     return calibrate(make_loss, p0, ("stroke_gain",), capacity=cap, optimizer=optimizer,
-                     iterations=iterations, stop=stop, progress=progress, resize=size)
+                     iterations=iterations, stop=stop, progress=progress, resize=size,
+                     method="gauss-newton")
 
 
 def calibrate_delta(
@@ -335,14 +472,19 @@ def calibrate_delta(
     """Fit ``delta`` to a reference elevation series ``reference`` (T, G) m (the rollout's
     samples, t = k * gauges.interval, k = 1..T) from ``start_delta``.
 
-    Loss: sum over samples from ``first_sample`` and gauges of (eta - ref)^2 / sum ref^2.
-    Stops when the loss is <= ``tol`` (if given), when an update changes delta by less than
-    ``xtol`` (relative), or after ``iterations`` updates; default
-    optimiser L-BFGS without line search (one gradient per iteration). History rows carry
-    ``aux`` = {misfit (relative RMS)}.
-    """
-    import optax
+    Loss: sum over samples from ``first_sample`` and gauges of (eta - ref)^2 / sum ref^2,
+    minimised by Gauss-Newton (:func:`calibrate` ``method="gauss-newton"``: the series'
+    derivative in forward mode, a step that does not lower the misfit is halved; ``optimizer``
+    receives the Gauss-Newton direction, default ``optax.sgd(1.0)``). Stops when the loss is
+    <= ``tol`` (if given), when the Gauss-Newton step is below ``xtol`` in log delta (the
+    predicted relative distance to the minimum), or after ``iterations`` evaluations.
+    History rows carry ``aux`` = {misfit (relative RMS)}, ``accepted`` and ``step``.
 
+    Why not L-BFGS: measured on ``small_flume`` (float64, 1 s), the misfit is smooth in delta
+    but its gradient is noisy at the 30 % level near the minimum, and from 0.0025 the secant
+    curvature of two nearby points came out negative: L-BFGS stepped away, to 0.00304, and
+    stalled there (experiments/results/calibrate_delta.json before this change).
+    """
     ref = jnp.asarray(reference)
     if ref.ndim != 2 or ref.shape[1] != len(scene["gauges.x"]):
         raise ValueError(f"reference: shape {tuple(ref.shape)}; allowed: (T, "
@@ -356,22 +498,19 @@ def calibrate_delta(
     n = ref.shape[0]
     norm = jnp.sum(ref[first_sample:] ** 2)
 
-    def objective(eta: Array):
-        r = eta[first_sample:] - ref[first_sample:]
-        val = jnp.sum(r * r) / norm
-        return val, {"misfit": jnp.sqrt(val)}
+    scale = jnp.sqrt(norm)
+
+    def residual(eta: Array):
+        r = ((eta[first_sample:] - ref[first_sample:]) / scale).reshape(-1)
+        return r, {"misfit": jnp.sqrt(jnp.sum(r * r))}
 
     def make_loss(cap: int):
-        return make_rollout(scene, cap, n_samples=n), objective
+        return make_rollout(scene, cap, n_samples=n), residual
 
-    # L-BFGS without a line search: one gradient per iteration; its first step is at most 1
-    # in log delta (optax caps it by the gradient norm), later steps use the secant curvature.
-    opt = optimizer if optimizer is not None else optax.lbfgs(learning_rate=1.0,
-                                                              linesearch=None)
     stop = None if tol is None else (lambda loss, _aux: loss <= tol)
-    return calibrate(make_loss, p0, ("delta",), capacity=cap, optimizer=opt,
+    return calibrate(make_loss, p0, ("delta",), capacity=cap, optimizer=optimizer,
                      iterations=iterations, stop=stop, xtol=xtol, progress=progress,
-                     resize=size)
+                     resize=size, method="gauss-newton")
 
 
 # -- command line: ``jaxmps calibrate`` (arguments declared in jaxmps.cli) ------------------------
@@ -425,16 +564,18 @@ def cli_main(args) -> int:
         if args.quiet:
             return
         a = row["aux"]
+        note = "" if row.get("accepted", True) else "  rejected: loss rose, step halved"
         print(f"iteration {row['iteration']:2d}: stroke_gain = "
               f"{row['params']['stroke_gain']:.5f}  H = {a['height']:.5f} m "
               f"({100 * a['height_error']:+.2f} %)  loss = {row['loss']:.3e}  "
-              f"|grad| = {row['grad_norm']:.3e}  ({row['wall_s']:.1f} s)", flush=True)
+              f"|grad| = {row['grad_norm']:.3e}  ({row['wall_s']:.1f} s){note}", flush=True)
 
     res = calibrate_stroke(scene, gauge, target, start_gain=args.start_gain,
                            iterations=args.iterations, tol=args.tol, progress=show)
-    last = res.history[-1]
-    status = (f"converged in {last['iteration']} iterations" if res.converged
-              else f"not converged after {last['iteration']} iterations")
+    last = [r for r in res.history if r.get("accepted", True)][-1]  # the fitted point
+    n_it = res.history[-1]["iteration"]
+    status = (f"converged in {n_it} iterations" if res.converged
+              else f"not converged after {n_it} iterations")
     print(f"{scene.name}: stroke_gain = {float(res.params.stroke_gain):.5f} gives "
           f"H = {last['aux']['height']:.5f} m at x = {gauge:g} m (target {target:g} m, "
           f"{100 * last['aux']['height_error']:+.2f} %): {status}")

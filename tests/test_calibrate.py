@@ -3,6 +3,7 @@ a real rollout overflow, and the command line's bad input (exit 2, one line, no 
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
@@ -78,6 +79,91 @@ def test_lbfgs_recovers_a_parameter_of_a_least_squares_misfit():
                     optimizer=optax.lbfgs(learning_rate=1.0, linesearch=None), xtol=1e-4)
     assert res.converged
     assert float(res.params.delta) == pytest.approx(0.005, rel=1e-3)
+
+
+def _ls_problem(series, ref):
+    """make_loss for method='gauss-newton': forward(params) -> series, residual(series)."""
+    scale = jnp.sqrt(jnp.sum(ref * ref))
+
+    def make_loss(_cap):
+        def residual(s):
+            r = (s - ref) / scale
+            return r, {"misfit": jnp.sqrt(jnp.sum(r * r))}
+        return (lambda p: series(p.delta)), residual
+    return make_loss
+
+
+@pytest.mark.parametrize("start", [0.01, 0.0025])
+def test_gauss_newton_recovers_a_parameter_from_either_side(start):
+    # A decaying series: the misfit is not quadratic in log delta, but J^T J is positive, so
+    # each step goes downhill and the xtol rule (predicted distance 1e-4 in log delta) stops
+    # next to the answer; float32 round-off bounds the error well below 1e-3.
+    t = jnp.linspace(0.0, 1.0, 50)
+
+    def series(d):
+        return jnp.exp(-d * 40.0 * t)
+
+    res = calibrate(_ls_problem(series, series(0.005)), _params(delta=start), ("delta",),
+                    capacity=1, iterations=20, xtol=1e-4, method="gauss-newton")
+    assert res.converged and len(res.history) <= 10
+    assert float(res.params.delta) == pytest.approx(0.005, rel=1e-3)
+    losses = [r["loss"] for r in res.history]
+    assert all(b < a for a, b in zip(losses[:-1], losses[1:], strict=True)), losses  # downhill
+    h = res.history[0]
+    # Reported gradient in natural units equals d(misfit^2)/d delta by central differences.
+    ref = series(0.005)
+
+    def misfit2(d):
+        return float(jnp.sum((series(d) - ref) ** 2) / jnp.sum(ref * ref))
+
+    fd = (misfit2(start * (1 + 1e-3)) - misfit2(start * (1 - 1e-3))) / (2e-3 * start)
+    assert h["grad"]["delta"] == pytest.approx(fd, rel=1e-2)
+
+
+def test_gauss_newton_halves_a_step_that_raises_the_loss():
+    # r = atan(10 (log d - log 0.005)): from 2.7x off the full Gauss-Newton step overshoots
+    # to where the loss is higher; it is rejected and halved until the loss drops (three
+    # times), and the fit still converges.
+    def make_loss(_cap):
+        def residual(s):
+            r = jnp.arctan(10.0 * (jnp.log(s) - math.log(0.005)))[None]
+            return r, {}
+        return (lambda p: p.delta), residual
+
+    res = calibrate(make_loss, _params(delta=0.005 * math.e), ("delta",), capacity=1,
+                    iterations=40, xtol=1e-5, method="gauss-newton")
+    flags = [r["accepted"] for r in res.history]
+    assert flags[:5] == [True, False, False, False, True], flags
+    assert res.converged
+    assert float(res.params.delta) == pytest.approx(0.005, rel=1e-4)
+
+
+def test_gauss_newton_stops_unconverged_after_max_backtracks():
+    # A residual whose derivative has the wrong sign: every step raises the loss, so after
+    # max_backtracks halvings the loop stops, unconverged, at the last accepted point.
+    @jax.custom_jvp
+    def residual_r(s):
+        return jnp.stack([s - 0.01])
+
+    residual_r.defjvp(lambda primals, tangents: (residual_r(primals[0]),
+                                                 -jnp.stack([tangents[0]])))
+
+    def make_loss(_cap):
+        return (lambda p: p.delta), (lambda s: (residual_r(s), {}))
+
+    res = calibrate(make_loss, _params(delta=0.005), ("delta",), capacity=1, iterations=40,
+                    method="gauss-newton", max_backtracks=2)
+    assert not res.converged
+    assert [r["accepted"] for r in res.history] == [True, False, False, False]
+    assert float(res.params.delta) == pytest.approx(0.005)
+
+
+def test_gauss_newton_input_errors():
+    with pytest.raises(ValueError, match="method"):
+        calibrate(lambda c: None, _params(), ("delta",), capacity=1, method="newton")
+    with pytest.raises(TypeError, match="forward, residual"):
+        calibrate(lambda c: (lambda p: (p.delta, {})), _params(), ("delta",), capacity=1,
+                  method="gauss-newton")
 
 
 def test_overflow_rebuilds_the_loss_with_more_capacity():

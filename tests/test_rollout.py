@@ -101,10 +101,13 @@ def test_checkpoint_plans_and_truncation_keep_the_forward_and_the_first_block_gr
         make_rollout(scene, capacity, levels=2, truncate_samples=5)
 
 
-def test_jacfwd_equals_grad():
+@pytest.mark.parametrize("truncate", [None, 2])
+def test_jacfwd_equals_grad(truncate):
+    # Also truncated: the Gauss-Newton calibrations take the truncated derivative in forward
+    # mode (the tangent is stopped where the cotangent is), so the two must agree.
     scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.1})
     p0 = default_params(scene)
-    run = make_rollout(scene, Runner(scene).run(p0).capacity + 8)
+    run = make_rollout(scene, Runner(scene).run(p0).capacity + 8, truncate_samples=truncate)
 
     def loss(p):
         return jnp.sum(run(p) ** 2) * 1e6
