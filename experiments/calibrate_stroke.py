@@ -29,7 +29,12 @@ from _common import RESULTS, machine, write_json  # noqa: E402
 
 from jaxmps import load_scene, metrics  # noqa: E402
 from jaxmps.analysis import window  # noqa: E402
-from jaxmps.calibrate import calibrate_stroke, height_window, wave_height  # noqa: E402
+from jaxmps.calibrate import (  # noqa: E402
+    calibrate_stroke,
+    harmonic_height,
+    height_window,
+    wave_height,
+)
 from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.simulate import Runner  # noqa: E402
 
@@ -41,6 +46,7 @@ def main() -> None:
     ap.add_argument("--start-gain", type=float, default=0.8)
     ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--tol", type=float, default=0.005)
+    ap.add_argument("--height", default="harmonic", choices=["harmonic", "max_min"])
     ap.add_argument("--truncate", type=float, default=1.0,
                     help="truncated back-propagation horizon (s); 0 for the exact gradient")
     args = ap.parse_args()
@@ -60,7 +66,7 @@ def main() -> None:
     t0 = time.perf_counter()
     res = calibrate_stroke(scene, args.gauge, target, start_gain=args.start_gain,
                            iterations=args.iterations, tol=args.tol, progress=show,
-                           truncate=args.truncate or None)
+                           truncate=args.truncate or None, height=args.height)
     wall = time.perf_counter() - t0
     g = list(scene["gauges.x"]).index(args.gauge)
 
@@ -76,17 +82,21 @@ def main() -> None:
         zc = metrics.mean_wave_height(t[m], eta[m])
         n_waves = int(metrics.zero_down_crossing_heights(t[m], eta[m]).size)
         # The calibration's own estimator on the driver's series (its t = 0 row dropped).
-        mm = float(wave_height(jnp.asarray(eta[1:]), *height_window(scene, args.gauge)))
+        hw = height_window(scene, args.gauge)
+        mm = float(wave_height(jnp.asarray(eta[1:]), *hw))
+        h1 = float(harmonic_height(jnp.asarray(eta[1:]), *hw))
         checks[label] = {"stroke_gain": p, "height_zero_crossing": zc,
                          "height_error": (zc - target) / target if np.isfinite(zc) else None,
                          "zero_crossing_waves": n_waves, "height_max_min": mm,
                          "height_max_min_error": (mm - target) / target,
+                         "height_harmonic": h1, "height_harmonic_error": (h1 - target) / target,
                          "window": [w0, w1]}
     last = [r for r in res.history if r["accepted"]][-1]  # the fitted point
     out = {
         "scene": "small_flume", "overrides": args.sets, "gauge_x": args.gauge,
         "target_height": target, "start_gain": args.start_gain, "tol": args.tol,
         "truncate_s": args.truncate or None, "dtype": scene["solver.dtype"],
+        "height_estimator": args.height, "duration_s": scene["time.duration"],
         "fitted_gain": float(res.params.stroke_gain), "converged": res.converged,
         "iterations": res.history[-1]["iteration"], "final_height": last["aux"]["height"],
         "final_height_error": last["aux"]["height_error"],

@@ -19,15 +19,17 @@ that does not lower the loss is halved):
 - :func:`calibrate_delta`: recover ``delta`` from a reference elevation series (T, G) by the
   normalised least-squares misfit sum (eta - eta_ref)^2 / sum eta_ref^2.
 
-The wave height used here (:func:`wave_height`) is the mean over whole periods of (max - min)
-of the sampled series: smooth almost everywhere in the particle positions, equal to the
-crest-to-trough height for regular waves, and for regular waves within the sampling error
-(1 - cos(pi dt_s/T)) of the zero-crossing height of :func:`jaxmps.metrics.mean_wave_height`
-that the command line reports. The two average different waves, though: max - min takes every
-whole period from the window's start, the zero-crossing mean only the waves whose two
-down-crossings fall inside it. On ``small_flume`` at 5.2 s (two periods in the window, waves
-of 0.0631 and 0.0569 m) they gave 0.0600 and 0.0574 m (one wave) for the same series: use a
-record long enough for several waves when the two must agree.
+Wave heights (both over the whole periods of the steady window; :func:`height_window`):
+:func:`harmonic_height` (2 |a1|, the least-squares amplitude of the fundamental; the default
+of :func:`calibrate_stroke`) and :func:`wave_height` (the mean of max - min per period). Both
+equal the crest-to-trough height of a regular second-order wave; the first is linear in the
+series, so a single spurious sample barely moves it, while max - min takes it whole. Neither
+makes a rough flow smooth: on ``small_flume`` both jumped by several % between nearby gains
+(:func:`calibrate_stroke`). The command line reports the zero-crossing height of
+:func:`jaxmps.metrics.mean_wave_height`, which averages only the waves whose two down-crossings
+fall inside the window: on ``small_flume`` at 5.2 s (two periods, waves of 0.0631 and
+0.0569 m) max - min gave 0.0600 m, the zero-crossing mean 0.0574 m (one wave) and 2 |a1|
+0.0593 m for the same series. Use a record long enough for several waves when they must agree.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ __all__ = [
     "calibrate",
     "calibrate_delta",
     "calibrate_stroke",
+    "harmonic_height",
     "height_window",
     "wave_height",
 ]
@@ -115,6 +118,24 @@ def wave_height(eta: Array, first: int, per: int, periods: int) -> Array:
     ``per`` samples from index ``first``; differentiable almost everywhere."""
     seg = eta[first:first + per * periods].reshape(periods, per)
     return jnp.mean(jnp.max(seg, axis=1) - jnp.min(seg, axis=1))
+
+
+def harmonic_height(eta: Array, first: int, per: int, periods: int) -> Array:
+    """First-harmonic height 2 |a1| (m) of ``eta`` (T,) over ``periods`` whole periods of
+    ``per`` samples from index ``first``: the least-squares amplitude of the fundamental
+    (over whole periods the Fourier basis is orthogonal, so the mean and the higher harmonics
+    drop out). For a second-order Stokes wave, whose second harmonic is bound and in phase,
+    crest-to-trough height is exactly 2 a1. Linear in the series, so as smooth in the
+    parameters as the series itself, and every sample counts: one spurious sample (a splash
+    particle in the gauge column) moves it by at most 4/(per periods) of its size, where it
+    can move the max - min height by 1/periods of it.
+    """
+    n = per * periods
+    seg = eta[first:first + n]
+    theta = 2.0 * jnp.pi * jnp.arange(n, dtype=seg.dtype) / per
+    a = 2.0 / n * jnp.sum(seg * jnp.cos(theta))
+    b = 2.0 / n * jnp.sum(seg * jnp.sin(theta))
+    return 2.0 * jnp.sqrt(a * a + b * b)
 
 
 def _to_u(params: Params, fit: Sequence[str]) -> dict[str, Array]:
@@ -399,29 +420,43 @@ def calibrate_stroke(
     iterations: int = 10,
     tol: float = 0.005,
     truncate: float | None = 1.0,
+    height: str = "harmonic",
     optimizer: Any = None,
     capacity: int | None = None,
     margin: float = 1.25,
     progress: Callable[[dict[str, Any]], None] | None = None,
 ) -> Calibration:
-    """Fit ``stroke_gain`` so the mean wave height at ``gauge`` (an x in m from the paddle's
-    mean face, or an index) equals ``target_height`` (m; default the scene's ``wave.height``).
+    """Fit ``stroke_gain`` so the wave height at ``gauge`` (an x in m from the paddle's mean
+    face, or an index) equals ``target_height`` (m; default the scene's ``wave.height``).
+
+    ``height``: the estimator over the whole periods of the steady window,
+    ``"harmonic"`` (default, :func:`harmonic_height`, 2 |a1|) or ``"max_min"``
+    (:func:`wave_height`); both are reported in the history's ``aux`` whichever is fitted.
+    Measured on ``small_flume`` (float64, 7.2 s, 2.4 particles per wave height), the loss is
+    rough either way, because the flow itself is: with max - min the height jumped by 14 %
+    between gains 1.276 and 1.308, with 2 |a1| by 6 % between 1.2587 and 1.2625. A target
+    tighter than that scatter is reached by luck, if at all; use a finer scene for one.
 
     Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` evaluations. Loss
     (log H - log H_target)^2, by Gauss-Newton (:func:`calibrate` ``method="gauss-newton"``;
     ``optimizer`` receives the Gauss-Newton direction, default ``optax.sgd(1.0)``). History
-    rows carry ``aux`` = {height (m), height_error (relative)}, ``accepted`` and ``step``.
+    rows carry ``aux`` = {height (the fitted estimator, m), height_error (relative),
+    height_harmonic, height_max_min (m)}, ``accepted`` and ``step``.
 
-    ``truncate`` (s): back-propagate through at most this much of the past (truncated
-    back-propagation, :func:`jaxmps.rollout.make_rollout`'s ``truncate_samples``); None for
-    the exact gradient. Measured on ``small_flume`` in float64: the exact gradient of the
+    ``truncate`` (s): differentiate through at most this much of the past (the state's
+    derivative is stopped every ``truncate`` seconds, :func:`jaxmps.rollout.make_rollout`'s
+    ``truncate_samples``; the forward-mode tangent stops where a cotangent would); None for
+    the exact derivative. Measured on ``small_flume`` in float64: the exact gradient of the
     steady-window height at 5.2 s had the wrong sign (d log H / d log g = -0.83, where the
     height grows with the stroke), so the default keeps 1 s, over which the gauges respond
-    linearly to the parameters.
+    linearly to the parameters. The truncated slope came out 0.44-0.49 where the heights scale
+    about 1:1 with the gain, so a full step overshoots about twice and is halved.
     """
     if scene.type != "flume" or not scene.has_wavemaker:
         raise ValueError(f"scene: {scene.name!r} has no wavemaker; stroke calibration needs a "
                          "flume scene with a wavemaker")
+    if height not in ("harmonic", "max_min"):
+        raise ValueError(f"height: {height!r}; allowed: 'harmonic' or 'max_min'")
     g = _gauge_index(scene, gauge)
     target = float(scene["wave.height"] if target_height is None else target_height)
     if not target > 0:
@@ -434,8 +469,11 @@ def calibrate_stroke(
     log_t = math.log(target)
 
     def residual(eta: Array):
-        h = wave_height(eta[:, g], first, per, periods)
-        return (jnp.log(h) - log_t)[None], {"height": h, "height_error": h / target - 1}
+        h1 = harmonic_height(eta[:, g], first, per, periods)
+        hm = wave_height(eta[:, g], first, per, periods)
+        h = h1 if height == "harmonic" else hm
+        return (jnp.log(h) - log_t)[None], {"height": h, "height_error": h / target - 1,
+                                            "height_harmonic": h1, "height_max_min": hm}
 
     k_trunc = None
     if truncate is not None:

@@ -10,7 +10,7 @@ import optax
 import pytest
 
 from jaxmps import load_scene
-from jaxmps.calibrate import calibrate, height_window, wave_height
+from jaxmps.calibrate import calibrate, harmonic_height, height_window, wave_height
 from jaxmps.cli import main
 from jaxmps.rollout import RolloutOverflowError, make_rollout
 from jaxmps.state import Params
@@ -22,6 +22,23 @@ def test_wave_height_of_a_sampled_cosine_is_exact():
     eta = 0.03 * np.cos(2 * np.pi * t / 1.0) + 0.004 * np.cos(4 * np.pi * t / 1.0)
     h = float(wave_height(jnp.asarray(eta), 100, 50, 4))
     assert h == pytest.approx(0.06, rel=1e-6)
+
+
+def test_harmonic_height_of_a_stokes_series_is_crest_to_trough_and_ignores_a_spike():
+    # eta = a1 cos + a2 cos 2 (bound, in phase) + mean: crest - trough = 2 a1 exactly, and
+    # over whole periods the mean and the second harmonic drop out of the fit.
+    per, periods, first = 50, 4, 7
+    k = jnp.arange(first + per * periods + 5)
+    theta = 2 * jnp.pi * (k - first) / per + 0.3
+    eta = 0.03 * jnp.cos(theta) + 0.004 * jnp.cos(2 * theta) + 0.002
+    assert float(harmonic_height(eta, first, per, periods)) == pytest.approx(0.06, rel=1e-5)
+    # One spurious sample of +2 cm (a splash particle): max - min takes it whole, the harmonic
+    # height 2/(per periods) of it at most.
+    spiked = eta.at[first + 98].add(0.02)  # on a crest of the second period
+    dh = float(harmonic_height(spiked, first, per, periods)) - 0.06
+    assert abs(dh) <= 2 * 2 * 0.02 / (per * periods)
+    assert float(wave_height(spiked, first, per, periods)) - float(
+        wave_height(eta, first, per, periods)) > 0.004
 
 
 def test_height_window_of_small_flume_and_its_errors():
