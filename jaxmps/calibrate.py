@@ -363,7 +363,11 @@ def _gauss_newton(make_loss, params0: Params, fit: tuple[str, ...], *, capacity:
                 result.converged = True
                 break
             hm = np.asarray(h, dtype=np.float64)
-            ridge = 1e-12 * max(float(np.trace(hm)), 1e-300)
+            if not float(np.trace(hm)) > 0:
+                raise FloatingPointError(
+                    f"calibration: the loss does not depend on {list(fit)} at iteration {it} "
+                    f"(zero derivative of the residual): {row}")
+            ridge = 1e-12 * float(np.trace(hm))
             d = np.linalg.solve(hm + ridge * np.eye(len(fit)), np.asarray(g_n))
             pre = {k: jnp.asarray(d[i], u[k].dtype) for i, k in enumerate(fit)}
             updates, state = (opt.update(pre, state, u, value=jnp.asarray(loss))

@@ -175,6 +175,14 @@ def test_gauss_newton_stops_unconverged_after_max_backtracks():
     assert float(res.params.delta) == pytest.approx(0.005)
 
 
+def test_gauss_newton_refuses_a_loss_that_does_not_depend_on_the_parameter():
+    def make_loss(_cap):
+        return (lambda p: p.delta), (lambda s: (jnp.stack([0.0 * s + 1.0]), {}))
+
+    with pytest.raises(FloatingPointError, match="does not depend on"):
+        calibrate(make_loss, _params(), ("delta",), capacity=1, method="gauss-newton")
+
+
 def test_gauss_newton_input_errors():
     with pytest.raises(ValueError, match="method"):
         calibrate(lambda c: None, _params(), ("delta",), capacity=1, method="newton")
