@@ -146,6 +146,32 @@ def _from_u(params: Params, u: dict[str, Array]) -> Params:
     return params.replace(**{k: jnp.exp(v) for k, v in u.items()})
 
 
+def _resized_capacity(err: Exception, resize, params: Params, capacity: int) -> int:
+    """The capacity to rebuild the loss with after ``err``; re-raises ``err`` unless it is a
+    rollout's neighbour overflow that ``resize`` can answer."""
+    if not is_overflow_error(err) or resize is None:
+        raise err
+    return max(resize(params), capacity + 2)
+
+
+def _history_row(it: int, loss: float, p: Params, g, aux, fit: Sequence[str],
+                 t_start: float) -> dict[str, Any]:
+    """One history row (see :class:`Calibration`); raises on a non-finite loss or gradient.
+    ``g`` holds d loss / d log p per fitted name."""
+    row = {
+        "iteration": it, "loss": loss,
+        "params": {k: float(getattr(p, k)) for k in fit},
+        "grad": {k: float(g[k]) / float(getattr(p, k)) for k in fit},
+        "grad_norm": float(math.sqrt(sum(float(g[k]) ** 2 for k in fit))),
+        "wall_s": time.perf_counter() - t_start,
+        "aux": {k: float(v) for k, v in aux.items()},
+    }
+    if not all(math.isfinite(x) for x in (loss, row["grad_norm"])):
+        raise FloatingPointError(f"calibration: non-finite loss or gradient at "
+                                 f"iteration {it}: {row}")
+    return row
+
+
 def calibrate(
     make_loss: Callable[[int], Callable[[Params], tuple[Array, dict[str, Array]]]],
     params0: Params,
@@ -247,24 +273,12 @@ def calibrate(
             (loss, aux), g = vg(u)
             loss = float(loss)
         except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
-            if not is_overflow_error(err) or resize is None:
-                raise
-            capacity = max(resize(_from_u(params0, u)), capacity + 2)
+            capacity = _resized_capacity(err, resize, _from_u(params0, u), capacity)
             result.capacity = capacity
             vg, upd = build(capacity)
             continue
         p = _from_u(params0, u)
-        row = {
-            "iteration": it, "loss": loss,
-            "params": {k: float(getattr(p, k)) for k in fit},
-            "grad": {k: float(g[k]) / float(getattr(p, k)) for k in fit},
-            "grad_norm": float(math.sqrt(sum(float(g[k]) ** 2 for k in fit))),
-            "wall_s": time.perf_counter() - t_start,
-            "aux": {k: float(v) for k, v in aux.items()},
-        }
-        if not all(math.isfinite(x) for x in (loss, row["grad_norm"])):
-            raise FloatingPointError(f"calibration: non-finite loss or gradient at "
-                                     f"iteration {it}: {row}")
+        row = _history_row(it, loss, p, g, aux, fit, t_start)
         result.history.append(row)
         result.params = p
         if progress is not None:
@@ -331,27 +345,15 @@ def _gauss_newton(make_loss, params0: Params, fit: tuple[str, ...], *, capacity:
             loss, aux, g, h = value(u)
             loss = float(loss)
         except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
-            if not is_overflow_error(err) or resize is None:
-                raise
-            capacity = max(resize(_from_u(params0, u)), capacity + 2)
+            capacity = _resized_capacity(err, resize, _from_u(params0, u), capacity)
             result.capacity = capacity
             value = build(capacity)
             continue
         p = _from_u(params0, u)
         g_n = [float(g[k]) for k in fit]
         accepted = best is None or loss < best[0]
-        row = {
-            "iteration": it, "loss": loss,
-            "params": {k: float(getattr(p, k)) for k in fit},
-            "grad": {k: float(g[k]) / float(getattr(p, k)) for k in fit},
-            "grad_norm": float(math.sqrt(sum(x * x for x in g_n))),
-            "wall_s": time.perf_counter() - t_start,
-            "aux": {k: float(v) for k, v in aux.items()},
-            "accepted": accepted,
-        }
-        if not all(math.isfinite(x) for x in (loss, row["grad_norm"])):
-            raise FloatingPointError(f"calibration: non-finite loss or gradient at "
-                                     f"iteration {it}: {row}")
+        row = _history_row(it, loss, p, g, aux, fit, t_start)
+        row["accepted"] = accepted
         result.history.append(row)
         if progress is not None:
             progress(row)
