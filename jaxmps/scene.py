@@ -129,7 +129,8 @@ SCHEMA: dict[str, Key] = {
         _k("solver.warm_start", str, "previous", "-",
            "CG initial guess: 'previous' pressure or linear 'extrapolate' from two levels",
            choices=("previous", "extrapolate")),
-        _k("solver.skin", float, 0.3, "l0", "neighbour-list skin", 0.0, 3.0),
+        _k("solver.skin", float, 0.0, "l0",
+           "neighbour-list skin (0: derived, max(0.3, 3 u_ref dt / l0))", 0.0, 3.0),
         _k("solver.capacity_multiplier", float, 1.3, "-", "neighbour-list capacity margin",
            1.0, 4.0),
         _k("solver.chunk_steps", int, 250, "-", "steps per lax.scan chunk", 1, 100000),
@@ -387,8 +388,26 @@ RULES: tuple[str, ...] = (
     "waves: physics.g > 0; wave.height / L < 0.142 tanh(k h) (Miche) and wave.height / "
     "flume.depth < 0.78 (McCowan)",
     "name: not empty, no path separators",
+    "solver.skin (derived when 0): max(0.3, 3 u_ref time.dt / l0) with the u_ref of the "
+    "time-step rule: a particle at u_ref/2 needs 3 steps to cross skin/2",
 )
 """Cross-key rules checked at load time (documentation: :func:`keys_markdown`)."""
+
+
+def velocity_scale(v: Mapping[str, Any]) -> tuple[float, str]:
+    """The scene's velocity scale u_ref (m/s) of the time-step rule, and how it is defined: free
+    fall of the column (dam break), twice the surface orbital plus paddle velocity (flume), the
+    gravity scale sqrt(g l0) (still tank)."""
+    g = v["physics.g"]
+    if v["type"] == "dam_break":
+        return math.sqrt(2.0 * g * v["dam.height"]), "sqrt(2 g dam.height)"
+    if v["type"] == "flume":
+        from jaxmps import wavetheory
+
+        case = wavetheory.describe(v["wave.height"], v["wave.period"], v["flume.depth"], g=g)
+        paddle = 0.5 * case.stroke_piston * case.omega
+        return 2.0 * (case.surface_orbital_velocity + paddle), "2 (u_orbital + u_paddle)"
+    return math.sqrt(max(g, 0.0) * v["particles.spacing"]), "sqrt(g l0)"
 
 
 def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) -> None:
@@ -465,17 +484,7 @@ def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) ->
     # Time-step limit of the explicit parts (advection, gravity): 0.2 l0 per step at the
     # scene's velocity scale: free fall of the column (dam break), twice the surface orbital
     # plus paddle velocity (flume), the gravity scale sqrt(g l0) (still tank).
-    g = v["physics.g"]
-    if t == "dam_break":
-        u_ref, what = math.sqrt(2.0 * g * depth), "sqrt(2 g dam.height)"
-    elif t == "flume":
-        from jaxmps import wavetheory
-
-        case = wavetheory.describe(v["wave.height"], v["wave.period"], depth, g=g)
-        paddle = 0.5 * case.stroke_piston * case.omega
-        u_ref, what = 2.0 * (case.surface_orbital_velocity + paddle), "2 (u_orbital + u_paddle)"
-    else:
-        u_ref, what = math.sqrt(g * l0), "sqrt(g l0)"
+    u_ref, what = velocity_scale(v)
     dt_max = 0.2 * l0 / u_ref if u_ref > 0 else math.inf  # no gravity: nothing moves
     if v["time.dt"] > dt_max:
         raise SceneError(f"time.dt: {v['time.dt']!r} s is above the stability limit "
@@ -546,6 +555,13 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             out["absorber.length"] = round(float(case.L), 3)
             derived.add("absorber.length")
     _check_geometry(out, frozenset(derived))
+    if out["solver.skin"] == 0.0:
+        # The list is rebuilt when a particle may have moved skin/2 (neighbors.py: the check
+        # adds 2 dt max|u|): with a skin of 0.3 l0 at large time steps that is nearly every
+        # step (experiments/speed_vs_error.py: 86-93 % of the steps at dt = 4 ms).
+        u_ref, _ = velocity_scale(out)
+        out["solver.skin"] = round(max(0.3, 3.0 * u_ref * out["time.dt"]
+                                       / out["particles.spacing"]), 3)
     warnings: list[str] = []
     if scene_type == "flume":
         warnings += [f"wave: {msg}" for msg in wavetheory.validity(case)]

@@ -26,6 +26,21 @@ def test_seed_scene_matches_the_seed():
     assert build(s, make_paddle(s).max_travel).n <= 42236
 
 
+def test_skin_is_derived_from_the_time_step_unless_given():
+    # 0 (the default) derives max(0.3, 3 u_ref dt / l0): a particle at u_ref / 2 needs three
+    # steps to cross skin / 2, so large time steps do not rebuild the list at every step.
+    from jaxmps.scene import velocity_scale
+
+    assert load_scene("stokes2")["solver.skin"] == 0.3  # dt = 1 ms: the floor
+    s = load_scene("stokes2", {"particles.spacing": 0.025, "time.dt": 0.004})
+    u_ref, what = velocity_scale(s.values)
+    assert what == "2 (u_orbital + u_paddle)" and u_ref == pytest.approx(1.1886, rel=1e-3)
+    assert s["solver.skin"] == pytest.approx(3 * u_ref * 0.004 / 0.025, abs=1e-3)  # 0.571
+    assert load_scene("stokes2", {"time.dt": 0.002, "solver.skin": 0.3})["solver.skin"] == 0.3
+    # The resolved value is kept by a round trip through TOML (output files, --resume).
+    assert from_toml(s.to_toml())["solver.skin"] == s["solver.skin"]
+
+
 @pytest.mark.parametrize("over, needle", [
     ({"tank.lenght": 1.0}, "did you mean 'tank.length'"),
     ({"wave.height": 0.1}, "wave.height: not a key of a 'tank' scene"),
