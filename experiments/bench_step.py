@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, write_json  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
+from jaxmps.scene import resolve  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
 
 
@@ -48,6 +49,60 @@ def timed_scan(fn, carry, steps):
     return time.perf_counter() - t0, out
 
 
+def stage_profile(scene, params, state, nbrs, steps: int, rebuild_rate: float | None = None
+                  ) -> dict:
+    """Time shares of one step of ``scene`` from ``state`` (and its neighbour list), by
+    difference on compiled scans of ``steps`` steps: the full step; the step with the CG capped
+    at one iteration (the solve removed, its set-up kept in "other"); the neighbour update alone,
+    forced to rebuild at ``rebuild_rate`` (default: the rate the full scan saw). Also returns the
+    steady particle-steps/s of the full scan (compilation excluded)."""
+    model = make_model(scene)
+    step = model.make_step()
+
+    def body(c, _):
+        s, nb = c
+        s, nb, d = step(s, params, nb)
+        return (s, nb), d
+
+    t_full, (_, d) = timed_scan(body, (state, nbrs), steps)
+    if rebuild_rate is None:
+        rebuild_rate = float(np.asarray(d.rebuilt).mean())
+    step0 = make_model(resolve({**scene.values, "solver.cg_maxiter": 1})).make_step()
+
+    def body0(c, _):
+        s, nb = c
+        s, nb, dd = step0(s, params, nb)
+        return (s, nb), dd
+
+    t_nocg, _ = timed_scan(body0, (state, nbrs), steps)
+    vb = jnp.asarray(0.0, model.dtype)
+
+    def upd(c, k):
+        nb = c
+        # Force rebuilds at the observed rate, plain updates otherwise.
+        forced = nb.set(reference_position=nb.reference_position + jnp.where(
+            k < rebuild_rate * steps, 1e6, 0.0))
+        nb, _ = model.plan.update(state.position, forced, vb, model.dt)
+        return nb, None
+
+    run_u = jax.jit(lambda c: jax.lax.scan(upd, c, jnp.arange(steps)))
+    jax.block_until_ready(run_u(nbrs))
+    t0 = time.perf_counter()
+    jax.block_until_ready(run_u(nbrs))
+    t_nbr = time.perf_counter() - t0
+    cg_it = float(np.asarray(d.cg_iterations).mean())
+    t_ppe = max(t_full - t_nocg, 0.0)
+    t_other = max(t_full - t_ppe - t_nbr, 0.0)
+    return {
+        "steps": steps, "wall_s": t_full, "particle_steps_per_s": model.n * steps / t_full,
+        "cg_iterations_mean": cg_it, "rebuild_fraction": rebuild_rate,
+        "neighbour_capacity": int(nbrs.idx.shape[1]),
+        "share": {"neighbours": t_nbr / t_full, "ppe_cg": t_ppe / t_full,
+                  "other": t_other / t_full},
+        "ms_per_cg_iteration": 1e3 * t_ppe / steps / max(cg_it - 1, 1e-9),
+    }
+
+
 def bench(n_target: int, dtype: str, steps: int) -> dict:
     over = {**tank_for(n_target), "solver.dtype": dtype}
     scene = load_scene("hydrostatic", over)
@@ -64,46 +119,9 @@ def bench(n_target: int, dtype: str, steps: int) -> dict:
 
     # Warm up 0.2 s so the flow is settled and the warm start realistic.
     _, ((state, nbrs), _) = timed_scan(body, (state, nbrs), 200)
-    t_full, (_, d) = timed_scan(body, (state, nbrs), steps)
-    scene0 = load_scene("hydrostatic", {**over, "solver.cg_maxiter": 1})
-    m0 = make_model(scene0)
-    step0 = m0.make_step()
-
-    def body0(c, _):
-        s, nb = c
-        s, nb, dd = step0(s, params, nb)
-        return (s, nb), dd
-
-    t_nocg, _ = timed_scan(body0, (state, nbrs), steps)
-    vb = jnp.asarray(1.0, model.dtype)
-    rebuild_rate = float(np.asarray(d.rebuilt).mean())
-
-    def upd(c, k):
-        nb = c
-        # Force rebuilds at the observed rate, plain updates otherwise.
-        forced = nb.set(reference_position=nb.reference_position + jnp.where(
-            k < rebuild_rate * steps, 1e6, 0.0))
-        nb, _ = model.plan.update(state.position, forced, vb * 0.0, model.dt)
-        return nb, None
-
-    run_u = jax.jit(lambda c: jax.lax.scan(upd, c, jnp.arange(steps)))
-    jax.block_until_ready(run_u(nbrs))
-    t0 = time.perf_counter()
-    jax.block_until_ready(run_u(nbrs))
-    t_nbr = time.perf_counter() - t0
-    cg_it = float(np.asarray(d.cg_iterations).mean())
-    t_ppe = max(t_full - t_nocg, 0.0)
-    t_other = max(t_full - t_ppe - t_nbr, 0.0)
-    return {
-        "target": n_target, "particles": model.n, "fluid": int(model.fluid_np.sum()),
-        "dtype": dtype, "steps": steps, "wall_s": t_full,
-        "particle_steps_per_s": model.n * steps / t_full,
-        "cg_iterations_mean": cg_it, "rebuild_fraction": rebuild_rate,
-        "neighbour_capacity": int(nbrs.idx.shape[1]),
-        "share": {"neighbours": t_nbr / t_full, "ppe_cg": t_ppe / t_full,
-                  "other": t_other / t_full},
-        "ms_per_cg_iteration": 1e3 * t_ppe / steps / max(cg_it - 1, 1e-9),
-    }
+    prof = stage_profile(scene, params, state, nbrs, steps)
+    return {"target": n_target, "particles": model.n, "fluid": int(model.fluid_np.sum()),
+            "dtype": dtype, **prof}
 
 
 def main() -> None:
