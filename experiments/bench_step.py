@@ -49,14 +49,14 @@ def timed_scan(fn, carry, steps):
     return time.perf_counter() - t0, out
 
 
-def stage_profile(scene, params, state, nbrs, steps: int, rebuild_rate: float | None = None
+def stage_profile(model, params, state, nbrs, steps: int, rebuild_rate: float | None = None
                   ) -> dict:
-    """Time shares of one step of ``scene`` from ``state`` (and its neighbour list), by
+    """Time shares of one step of ``model`` (``jaxmps.step.Model``) from ``state`` (and its
+    neighbour list), by
     difference on compiled scans of ``steps`` steps: the full step; the step with the CG capped
     at one iteration (the solve removed, its set-up kept in "other"); the neighbour update alone,
     forced to rebuild at ``rebuild_rate`` (default: the rate the full scan saw). Also returns the
     steady particle-steps/s of the full scan (compilation excluded)."""
-    model = make_model(scene)
     step = model.make_step()
 
     def body(c, _):
@@ -67,7 +67,7 @@ def stage_profile(scene, params, state, nbrs, steps: int, rebuild_rate: float | 
     t_full, (_, d) = timed_scan(body, (state, nbrs), steps)
     if rebuild_rate is None:
         rebuild_rate = float(np.asarray(d.rebuilt).mean())
-    step0 = make_model(resolve({**scene.values, "solver.cg_maxiter": 1})).make_step()
+    step0 = make_model(resolve({**model.scene.values, "solver.cg_maxiter": 1})).make_step()
 
     def body0(c, _):
         s, nb = c
@@ -119,7 +119,7 @@ def bench(n_target: int, dtype: str, steps: int) -> dict:
 
     # Warm up 0.2 s so the flow is settled and the warm start realistic.
     _, ((state, nbrs), _) = timed_scan(body, (state, nbrs), 200)
-    prof = stage_profile(scene, params, state, nbrs, steps)
+    prof = stage_profile(model, params, state, nbrs, steps)
     return {"target": n_target, "particles": model.n, "fluid": int(model.fluid_np.sum()),
             "dtype": dtype, **prof}
 

@@ -13,7 +13,7 @@ per step, the neighbour rebuild fraction, the time share of each stage
 state), and R, RMSE and height error per gauge.
 
 Two reference rows are scored over the same windows without being re-run:
-``seed_l0_0.016`` (the 41,824-particle seed-resolution run of ``stokes2_seed.py --set
+``seed_l0_0.016_dt2ms`` (the 41,824-particle seed-resolution run of ``stokes2_seed.py --set
 time.dt=0.002``, its stored series cut at 19.2 s, the wall time prorated by steps) and the peer
 (DualSPHysics 5.4 at dp = 0.02 m, ``jaxmps/data/dualsphysics_seed_flume_dp002.csv``, also a
 one-period ramp, its 24 s wall time prorated to 19.2 s).
@@ -109,16 +109,17 @@ def run_one(name: str) -> dict:
     from bench_step import stage_profile
 
     from jaxmps import load_scene, simulate
-    from jaxmps.step import default_params, make_model
+    from jaxmps.simulate import runner_for
+    from jaxmps.step import default_params
 
     scene = load_scene("stokes2", over)
     t0 = time.perf_counter()
     res = simulate(scene)
     wall = time.perf_counter() - t0
-    model = make_model(scene)
+    model = runner_for(scene).model  # the model simulate() just ran (cached)
     params = default_params(scene, model.dtype)
     nbrs = model.plan.allocate(res.state.position)
-    prof = stage_profile(scene, params, res.state, nbrs, 100)
+    prof = stage_profile(model, params, res.state, nbrs, 100)
     d = res.diagnostics
     gauges = _scores(scene, res.gauge_t, res.gauge_eta)
     return {
@@ -144,7 +145,7 @@ def _summary(gauges: list[dict]) -> dict:
 
 def reference_rows() -> list[dict]:
     """The seed-resolution run and the DualSPHysics peer, scored over the study's windows."""
-    from importlib import resources
+    from stokes2_seed import peer
 
     from jaxmps import load_scene
 
@@ -169,15 +170,11 @@ def reference_rows() -> list[dict]:
             "note": "stokes2_seed_dt2ms.json (26 s run) cut at 19.2 s and scored on its stored "
                     "series (every 0.04 s); wall time prorated by steps",
         })
-    text = resources.files("jaxmps.data").joinpath("dualsphysics_seed_flume_dp002.csv")
-    lines = text.read_text().splitlines()
-    cols = [ln for ln in lines if ln.startswith("# columns:")][0].split(":")[1].strip().split(",")
-    data = np.loadtxt([ln for ln in lines if not ln.startswith("#")], delimiter=",")
-    t = data[:, 0]
+    t, eta, cols = peer()
     m = t <= DURATION + 1e-9
     idx = [cols.index(f"eta_x{x:g}") for x in GAUGES]
     scene = load_scene("stokes2", {**BASE, "particles.spacing": 0.02, "wave.ramp_periods": 1.0})
-    g = _scores(scene, t[m], data[m][:, idx])
+    g = _scores(scene, t[m], eta[m][:, idx])
     rows.append({
         "name": "peer_dualsphysics_dp0.02", "reference": True, "particles": 28543,
         "steps": round(175967 * DURATION / 24.0), "dt": 1.364e-4, "spacing": 0.02,
