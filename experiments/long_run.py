@@ -29,6 +29,7 @@ from jaxmps.simulate import SimulationError  # noqa: E402
 
 BLOCK_PERIODS = 5
 TOLERANCE = 0.05  # the issue's: last 5 periods within 5 % of the first steady 5 at x = 4 m
+REFLECTION_GAUGES = (6.0, 6.7, 7.5)  # three-gauge reflection, as in stokes2_seed.py
 
 
 def block_heights(t: np.ndarray, eta: np.ndarray, t0: float, period: float) -> list[dict]:
@@ -45,6 +46,26 @@ def block_heights(t: np.ndarray, eta: np.ndarray, t0: float, period: float) -> l
         m = metrics.window_mask(t, t[-1] - span, t[-1])
         out.append({"t0": float(t[-1] - span), "t1": float(t[-1]), "last": True,
                     "height": metrics.mean_wave_height(t[m], eta[m])})
+    return out
+
+
+def block_reflection(scene, t: np.ndarray, eta: np.ndarray, t0: float) -> list[dict]:
+    """Reflection coefficient Kr (three-gauge method at REFLECTION_GAUGES, fundamental) over
+    each complete block of BLOCK_PERIODS periods from t0; [] when a gauge is missing."""
+    case = wave_case(scene)
+    gx = list(scene["gauges.x"])
+    if not all(x in gx for x in REFLECTION_GAUGES):
+        return []
+    idx = [gx.index(x) for x in REFLECTION_GAUGES]
+    span = BLOCK_PERIODS * case.period
+    out = []
+    for b in range(int((t[-1] - t0) // span)):
+        a = t0 + b * span
+        m = metrics.window_mask(t, a, a + span)
+        r = metrics.reflection_three_gauge(t[m], eta[m][:, idx].T, np.asarray(REFLECTION_GAUGES),
+                                           case.k, case.omega)
+        out.append({"t0": a, "t1": a + span, "Kr": float(r["Kr"]),
+                    "a_incident": float(r["a_incident"]), "a_reflected": float(r["a_reflected"])})
     return out
 
 
@@ -113,6 +134,15 @@ def main() -> None:
         "block_periods": BLOCK_PERIODS, "gauges": rows,
         "scores": score_gauges(scene, t, eta),
     })
+    if all(x in scene["gauges.x"] for x in REFLECTION_GAUGES):
+        t0r = max(window(scene, x, float(t[-1]))[0] for x in REFLECTION_GAUGES)
+        out["reflection_blocks"] = {"gauges": list(REFLECTION_GAUGES),
+                                    "blocks": block_reflection(scene, t, eta, t0r)}
+        print("Kr per block: " + ", ".join(f"{b['Kr']:.3f}" for b in
+                                           out["reflection_blocks"]["blocks"]))
+    # The gauge record every 0.1 s (or every sample if coarser), for later diagnosis.
+    every = max(1, round(0.1 / scene["gauges.interval"]))
+    out["series"] = {"x": scene["gauges.x"], "t": t[::every], "eta": eta[::every]}
     gx = list(scene["gauges.x"])
     if 4.0 in gx:
         b = rows[gx.index(4.0)]["blocks"]
