@@ -143,6 +143,12 @@ def main() -> None:
     # The gauge record every 0.1 s (or every sample if coarser), for later diagnosis.
     every = max(1, round(0.1 / scene["gauges.interval"]))
     out["series"] = {"x": scene["gauges.x"], "t": t[::every], "eta": eta[::every]}
+    if scene["wavemaker.absorption"]:
+        xc = res.diagnostics["paddle_offset"]
+        per = max(1, round(0.1 / scene["time.dt"]))
+        out["paddle_offset"] = {"max_abs_m": float(np.abs(xc).max()), "every_s": per *
+                                scene["time.dt"], "series_m": xc[per - 1::per]}
+        print(f"active absorption: max |X_c| = {1e3 * np.abs(xc).max():.2f} mm")
     gx = list(scene["gauges.x"])
     if 4.0 in gx:
         b = rows[gx.index(4.0)]["blocks"]

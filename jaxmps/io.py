@@ -10,21 +10,23 @@ physics (numpy and h5py only). Layout (later versions add to it, never rename):
   ``/gauges/raw0`` (G,) m: the raw readings at t = 0 that are subtracted (in the state's dtype)
 - ``/probes/points`` (P, 2) m, ``/probes/t`` (T,) s, ``/probes/pressure`` (T, P) Pa
 - ``/diagnostics/<name>`` (S,) per step: cg_iterations, cg_residual, n_surface, max_speed,
-  min_distance, rebuilt
+  min_distance, rebuilt, and paddle_offset (m, the active absorption's correction X_c) in a
+  scene that has one
 - ``/checkpoint``: the full model state at the end of the last completed chunk, double
   buffered so that a kill while it is being written leaves the previous one intact:
   ``/checkpoint/current`` () int8, the slot (0 or 1) holding the latest complete checkpoint, -1
   before the first chunk ends; ``/checkpoint/slot0`` and ``/checkpoint/slot1``, each with the
   :class:`~jaxmps.state.State` fields ``position`` (N, 2) m, ``velocity`` (N, 2) m/s,
   ``pressure`` (N,) Pa, ``pressure_prev`` (N,) Pa, ``n_prev`` (N,), ``time`` () s, ``step`` ()
-  int32, stored in the state's own dtype (bit-exact); the jax-md neighbour list
-  ``neighbors_idx`` (N, K') int32 (the first ``neighbors_capacity`` () = K columns are valid),
-  ``neighbors_reference`` (N, 2) m (shifted positions of its last build), ``cell_capacity`` ()
-  (-1: no cell list), so that a resumed run rebuilds the list on the same steps as an
-  uninterrupted one; ``wall_time_s`` () s spent up to this state; ``lengths/frames``,
-  ``lengths/gauges``, ``lengths/probes``, ``lengths/diagnostics`` () the dataset lengths that
-  belong to this state. ``/checkpoint/params/delta`` and ``/checkpoint/params/stroke_gain`` ()
-  hold the run's traced :class:`~jaxmps.state.Params`.
+  int32, ``paddle`` (P,) (the active absorption's state, P = 0 without one; files written
+  before it existed read as P = 0), stored in the state's own dtype (bit-exact); the jax-md
+  neighbour list ``neighbors_idx`` (N, K') int32 (the first ``neighbors_capacity`` () = K
+  columns are valid), ``neighbors_reference`` (N, 2) m (shifted positions of its last
+  build), ``cell_capacity`` () (-1: no cell list), so that a resumed run rebuilds the list on
+  the same steps as an uninterrupted one; ``wall_time_s`` () s spent up to this state;
+  ``lengths/frames``, ``lengths/gauges``, ``lengths/probes``, ``lengths/diagnostics`` () the
+  dataset lengths that belong to this state. ``/checkpoint/params/delta`` and
+  ``/checkpoint/params/stroke_gain`` () hold the run's traced :class:`~jaxmps.state.Params`.
 - root attributes ``scene`` (resolved scene, TOML), ``jaxmps_version``, ``jax_version``,
   ``backend``, ``n_particles``, ``n_steps`` and ``wall_time_s`` (updated at every chunk),
   ``complete`` (bool, true once the run has ended)
@@ -75,7 +77,8 @@ __all__ = [
     "writer_alive",
 ]
 
-STATE_FIELDS = ("position", "velocity", "pressure", "pressure_prev", "n_prev", "time", "step")
+STATE_FIELDS = ("position", "velocity", "pressure", "pressure_prev", "n_prev", "time", "step",
+                "paddle")
 """The :class:`~jaxmps.state.State` fields a checkpoint slot stores, in order."""
 
 _SERIES = {  # length key -> datasets that share it
@@ -157,6 +160,14 @@ def writer_alive(path: str | Path) -> bool:
     return False
 
 
+def _absent_state_field(name: str, g: h5py.Group) -> np.ndarray:
+    """A state field missing from an older file's checkpoint slot: ``paddle`` (added with the
+    active absorption) reads as empty; any other is an error."""
+    if name == "paddle":
+        return np.zeros(0, g["position"].dtype)
+    raise OutputError(f"{g.file.filename!r}: checkpoint {g.name} has no {name!r}")
+
+
 def read_checkpoint(f: h5py.File) -> Checkpoint | None:
     """The latest complete checkpoint of an open run file, or None before the first chunk."""
     if "checkpoint/current" not in f:
@@ -169,7 +180,8 @@ def read_checkpoint(f: h5py.File) -> Checkpoint | None:
     cell = int(g["cell_capacity"][()])
     params = f["checkpoint/params"]
     return Checkpoint(
-        state={name: g[name][()] for name in STATE_FIELDS},
+        state={name: g[name][()] if name in g else _absent_state_field(name, g)
+               for name in STATE_FIELDS},
         neighbors_idx=g["neighbors_idx"][:, :k],
         neighbors_reference=g["neighbors_reference"][()],
         cell_capacity=None if cell < 0 else cell,
@@ -248,7 +260,7 @@ class Writer:
                  attrs: dict[str, Any], gauge_x: np.ndarray | None = None,
                  probe_points: np.ndarray | None = None, dtype=np.float32,
                  diagnostics: Mapping[str, Any] | None = None,
-                 params: Mapping[str, Any] | None = None):
+                 params: Mapping[str, Any] | None = None, paddle_size: int = 0):
         self.path = Path(path)
         if self.path.exists() and writer_alive(self.path):
             raise OutputError(f"{str(self.path)!r} is being written by another process")
@@ -293,7 +305,7 @@ class Writer:
         for name, v in (params or {}).items():
             pg.create_dataset(name, data=np.asarray(v))
         shapes = {"position": (n, 2), "velocity": (n, 2), "pressure": (n,),
-                  "pressure_prev": (n,), "n_prev": (n,), "time": ()}
+                  "pressure_prev": (n,), "n_prev": (n,), "time": (), "paddle": (paddle_size,)}
         for s in (0, 1):
             sg = ck.create_group(f"slot{s}")
             for name, shape in shapes.items():
@@ -413,6 +425,8 @@ class Writer:
         g = ck[f"slot{slot}"]
         for name in STATE_FIELDS:
             a = np.asarray(state[name])
+            if name not in g and a.size == 0:
+                continue  # an older file without the (empty) paddle state
             if a.dtype != g[name].dtype:
                 raise TypeError(f"checkpoint {name}: {a.dtype} is not the file's {g[name].dtype}")
             g[name][...] = a

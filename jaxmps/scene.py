@@ -170,6 +170,12 @@ SCHEMA: dict[str, Key] = {
            types=("flume",)),
         _k("wavemaker.kind", str, "piston", "-", "paddle type", choices=("piston", "flap"),
            types=("flume",)),
+        _k("wavemaker.absorption", bool, False, "-",
+           "active absorption of returning waves at the paddle (piston; tuned to wave.period)",
+           types=("flume",)),
+        _k("wavemaker.absorption_x", float, 0.0, "m",
+           "active absorption's gauge, from the paddle's mean face (0: derived)", 0.0, 1000.0,
+           types=("flume",)),
         _k("absorber.kind", str, "damping", "-", "far-end absorber",
            choices=("relaxation", "damping", "none"), types=("flume",)),
         _k("absorber.length", float, 0.0, "m", "absorber length (0: one wavelength)", 0.0, 1000.0,
@@ -384,6 +390,9 @@ RULES: tuple[str, ...] = (
     "gauges.x inside the water (0, length) and beyond the paddle's stroke; probes.points inside "
     "the tank",
     "absorber.length (derived: one wavelength) leaves at least one depth of flume before it",
+    "wavemaker.absorption: piston only; wavemaker.absorption_x (derived when 0: the paddle's "
+    "largest excursion + the gauge kernel's half-width + 2 l0) keeps the gauge's kernel off the "
+    "paddle and out of the absorber",
     "time.duration >= time.dt; gauges.interval >= time.dt; output.frame_interval = 0 or "
     ">= time.dt, a whole multiple of gauges.interval when there are gauges or probes",
     "time.dt <= 0.2 l0 / u_ref (u_ref: sqrt(g l0) still tank, sqrt(2 g dam.height) dam break, "
@@ -560,6 +569,8 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         if out["absorber.length"] == 0.0 and out["absorber.kind"] != "none":
             out["absorber.length"] = round(float(case.L), 3)
             derived.add("absorber.length")
+        if out["wavemaker.absorption"]:
+            _check_absorption(out, case, derived)
     _check_geometry(out, frozenset(derived))
     if out["solver.skin"] == 0.0:
         # The list is rebuilt when a particle may have moved skin/2 (neighbors.py: the check
@@ -712,6 +723,35 @@ def _allowed(key: Key) -> str:
     hi = "inf" if key.hi is None else _fmt_number(key.hi)
     kind = "integer in " if key.type is int else ""
     return f"{kind}{left}{lo}, {hi}]"
+
+
+def _check_absorption(out: dict[str, Any], case, derived: set[str]) -> None:
+    """Derive and check wavemaker.absorption_x (see RULES); ``out`` is updated in place."""
+    if out["wavemaker.kind"] != "piston":
+        raise SceneError(f"wavemaker.absorption: true needs wavemaker.kind = 'piston' (got "
+                         f"{out['wavemaker.kind']!r}); set wavemaker.absorption = false")
+    l0 = out["particles.spacing"]
+    b = out["gauges.width"] * l0
+    amp1 = 0.5 * case.stroke_piston
+    amp2 = abs(case.madsen_x2) if out["wave.order"] == 2 else 0.0
+    # The paddle's largest excursion: Paddle.max_travel (gain 1.5 and the correction's clip).
+    travel = 1.5 * amp1 + 2.25 * amp2 + amp1
+    x_min = travel + b + l0
+    if out["wavemaker.absorption_x"] == 0.0:
+        out["wavemaker.absorption_x"] = round(travel + b + 2.0 * l0, 3)
+        derived.add("wavemaker.absorption_x")
+    x = out["wavemaker.absorption_x"]
+    given = (f"0 (derived: {x!r} m)" if "wavemaker.absorption_x" in derived else f"{x!r} m")
+    if x < x_min:
+        raise SceneError(f"wavemaker.absorption_x: {given} puts the gauge's kernel (half-width "
+                         f"{b:.3g} m) within l0 of the paddle's largest excursion "
+                         f"({travel:.3g} m); allowed: >= {x_min:.3g} m")
+    x_end = out["flume.length"] - (out["absorber.length"] if out["absorber.kind"] != "none"
+                                   else 0.0)
+    if x + b >= x_end:
+        raise SceneError(f"wavemaker.absorption_x: {given} puts the gauge's kernel beyond x = "
+                         f"{x_end:g} m (the absorber or the end wall); allowed: < "
+                         f"{x_end - b:.4g} m")
 
 
 def keys_markdown() -> str:

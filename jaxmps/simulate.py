@@ -123,7 +123,8 @@ class Runner:
         params = default_params(self.scene, m.dtype)
         state = m.initial_state(params)
         out = jax.eval_shape(m.make_step(), state, params, self.allocate(state.position))[2]
-        return {k: np.dtype(v.dtype) for k, v in vars(out).items() if k != "n_bad"}
+        return {k: np.dtype(v.dtype) for k, v in vars(out).items()
+                if k != "n_bad" and v is not None}
 
     def run(
         self,
@@ -158,6 +159,9 @@ class Runner:
                 raise ValueError(f"checkpoint: position {state.position.shape} "
                                  f"{state.position.dtype} does not fit the scene's "
                                  f"({m.n}, 2) {jnp.dtype(m.dtype)}")
+            if state.paddle.shape != (m.paddle_state_size,):
+                raise ValueError(f"checkpoint: paddle state {state.paddle.shape} does not fit "
+                                 f"the scene's ({m.paddle_state_size},) (wavemaker.absorption)")
             if params is None:
                 params = Params(**{k: jnp.asarray(v, m.dtype) for k, v in resume.params.items()})
         params = params if params is not None else default_params(sc, m.dtype)
@@ -252,7 +256,7 @@ class Runner:
                 extra = max(0, end.max_occupancy - fresh.max_occupancy) + 2 * (attempt + 1)
                 start_nbrs = self.allocate(start_state.position, extra_capacity=extra)
             state, nbrs = new_state, new_nbrs
-            d = {k: np.asarray(v).reshape(-1) for k, v in vars(d).items()}
+            d = {k: np.asarray(v).reshape(-1) for k, v in vars(d).items() if v is not None}
             bad = d.pop("n_bad")
             if bad.any():
                 k = int(np.argmax(bad > 0))
@@ -348,7 +352,8 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
                         if scene.has_probes else None,
                         dtype=np.dtype(m.dtype), diagnostics=runner.diagnostic_dtypes(),
                         params={"delta": np.asarray(params.delta),
-                                "stroke_gain": np.asarray(params.stroke_gain)})
+                                "stroke_gain": np.asarray(params.stroke_gain)},
+                        paddle_size=m.paddle_state_size)
     try:
         result = runner.run(params, duration=scene["time.duration"], writer=writer,
                             progress=progress, keep_frames=keep_frames)

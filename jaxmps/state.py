@@ -28,7 +28,9 @@ class State:
     position (N, 2) m; velocity (N, 2) m/s; pressure, pressure_prev (N,) Pa at levels k and
     k-1 (the CG's warm start extrapolates from both); n_prev (N,) number density at
     level k-1 (the PPE source's radius; level k is recomputed from the positions); time () s;
-    step () int32.
+    step () int32; paddle (P,): the paddle's active absorption state (X_c m, U_c m/s, then
+    the last period of the incoming wave's estimate and of X_c, m; P = 2 + 2 T/dt), or (0,)
+    when the scene has none.
     """
 
     position: Array
@@ -38,6 +40,7 @@ class State:
     n_prev: Array
     time: Array
     step: Array
+    paddle: Array
 
     def replace(self, **kw) -> State:
         return State(**{f.name: kw.get(f.name, getattr(self, f.name)) for f in fields(self)})
@@ -65,7 +68,8 @@ class Params:
 class Diagnostics:
     """Per-step diagnostics: CG iterations and relative residual, surface count, rebuilt flag,
     max fluid speed (m/s), min fluid pair distance (m), count of bad (non-finite or escaped)
-    particles."""
+    particles, the active absorption's paddle correction X_c (m; None, so not recorded,
+    without one)."""
 
     cg_iterations: Array
     cg_residual: Array
@@ -74,3 +78,4 @@ class Diagnostics:
     max_speed: Array
     min_distance: Array
     n_bad: Array
+    paddle_offset: Array

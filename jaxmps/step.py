@@ -7,7 +7,8 @@ closures, so a scene without a wavemaker, an absorber or gauges never traces the
 Order of one step k -> k+1 (time t -> t + dt):
  1. neighbour-list update (rebuild when the skin criterion says so);
  2. predictor for fluid particles: u* = u + dt (nu lap u + g + a_AV), r* = r + dt u*;
-    paddle particles take their prescribed position and velocity at t + dt;
+    paddle particles take their prescribed position and velocity at t + dt (with active
+    absorption, plus the correction from the elevation at its gauge at r^k);
  3. optional collision guard on close approaching fluid pairs;
  4. n* at r*, free-surface flags (n* < beta n0 and neighbour count < count_ratio N0);
  5. PPE (Kondo-Koshizuka source) by warm-started Jacobi CG; optional clamp of P < 0;
@@ -18,6 +19,7 @@ Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -97,6 +99,12 @@ class Model:
         return self._mask(Kind.FLUID, Kind.WALL, Kind.MOVING_WALL)
 
     @property
+    def paddle_state_size(self) -> int:
+        """Length of State.paddle: ActiveAbsorption.state_size with active absorption, else 0."""
+        absorbing = self.paddle is not None and self.paddle.absorption is not None
+        return self.paddle.absorption.state_size if absorbing else 0
+
+    @property
     def moving_idx(self) -> np.ndarray:
         return np.nonzero(self._mask(Kind.MOVING_WALL, Kind.MOVING_DUMMY))[0]
 
@@ -131,7 +139,8 @@ class Model:
         state = State(position=position, velocity=velocity,
                       pressure=jnp.asarray(pressure, self.dtype),
                       pressure_prev=jnp.asarray(pressure, self.dtype), n_prev=n,
-                      time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32))
+                      time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32),
+                      paddle=jnp.zeros(self.paddle_state_size, self.dtype))
         return state
 
     @property
@@ -166,6 +175,10 @@ class Model:
         moving = self.moving_idx
         paddle = self.paddle
         base = jnp.asarray(self.particles.position[moving], self.dtype) if paddle else None
+        awas = paddle.absorption if paddle is not None else None
+        if awas is not None:
+            x_awas = jnp.asarray([awas.x], self.dtype)
+            width_awas = sc["gauges.width"] * l0
         gvec = jnp.asarray([0.0, -g], self.dtype)
         x_min, z_min, x_max, z_max = self.particles.bounds
         absorb = None
@@ -220,8 +233,17 @@ class Model:
             # Time from the integer step count: a float32 running sum would drift (~1e-6 s
             # per step, a visible phase error after 10^4 steps).
             t1 = (state.step + 1).astype(state.time.dtype) * dt
+            paddle_state = state.paddle
+            correction = None
+            if awas is not None:
+                tk = state.step.astype(state.time.dtype) * dt
+                eta_m = gauges_mod.column_mass(pos, fluid, x_awas, l0, width_awas)[0]
+                x1, u1 = paddle.first_harmonic(tk, params.stroke_gain)
+                paddle_state = awas.update(state.paddle, eta_m - awas.reading0, x1, u1,
+                                           state.step, params.stroke_gain, dt)
+                correction = (paddle_state[0], paddle_state[1])
             if paddle is not None:
-                pos_m, vel_m = paddle.place(base, t1, params.stroke_gain)
+                pos_m, vel_m = paddle.place(base, t1, params.stroke_gain, correction)
                 u_star = u_star.at[moving].set(vel_m)
             r_star = jnp.where(fluid[:, None], pos + dt * u_star, pos)
             if paddle is not None:
@@ -277,7 +299,7 @@ class Model:
                 u_new = absorb(r_new, u_new, fluid)
             new = State(position=r_new, velocity=u_new, pressure=p,
                         pressure_prev=state.pressure, n_prev=n_k, time=t1,
-                        step=state.step + 1)
+                        step=state.step + 1, paddle=paddle_state)
             # Minimum fluid pair distance of the positions this step started from (r^k).
             ff = geom.valid & fluid[:, None] & fluid_j & (geom.r < re_n)
             min_d = jnp.min(jnp.where(ff, geom.r, jnp.inf))
@@ -292,6 +314,7 @@ class Model:
                 max_speed=jnp.max(jnp.where(fluid, jnp.sqrt(jnp.sum(u_new**2, axis=1)), 0.0)),
                 min_distance=min_d,
                 n_bad=jnp.sum(bad),
+                paddle_offset=paddle_state[0] if awas is not None else None,
             )
             return new, nbrs, diag
 
@@ -347,6 +370,15 @@ def make_model(scene: Scene) -> Model:
         sample_every = max(1, int(round(scene["output.frame_interval"] / dt)))
     else:
         sample_every = scene["solver.chunk_steps"]
+    if paddle is not None and paddle.absorption is not None:
+        # The absorption gauge's reading at rest, computed as the step computes it.
+        fluid = particles.kind == Kind.FLUID
+        raw0 = gauges_mod.column_mass(jnp.asarray(particles.position, dtype),
+                                      jnp.asarray(fluid), jnp.asarray([paddle.absorption.x],
+                                                                      dtype),
+                                      l0, scene["gauges.width"] * l0)[0]
+        paddle = dataclasses.replace(paddle, absorption=dataclasses.replace(
+            paddle.absorption, reading0=float(raw0)))
     return Model(scene=scene, particles=particles, plan=plan, dtype=dtype, dt=dt,
                  sample_every=sample_every, n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
                  lap_coef_lap=kl.lap_coef / l0**2,

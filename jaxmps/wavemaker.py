@@ -1,12 +1,36 @@
 """Wavemaker: the paddle's prescribed motion as a traced function of time and stroke gain.
 
-Owns the paddle kinematics (piston first or second order after Madsen 1971, flap first order)
-and the raised-cosine ramp; must not touch fluid particles. The paddle is a dynamic boundary:
-its wall and dummy particles take the prescribed positions and velocities every step.
+Owns the paddle kinematics (piston first or second order after Madsen 1971, flap first order),
+the raised-cosine ramp and the piston's active absorption; must not touch fluid particles. The
+paddle is a dynamic boundary: its wall and dummy particles take the prescribed positions and
+velocities every step.
 
 x from the paddle's mean face, z = 0 at the bed (metres). Displacement X(t) > 0 moves the paddle
 towards the waves. With X = (S0/2) sin(omega t) the elevation at the paddle is
 eta = (H/2) cos(k x - omega t): in phase with the paddle velocity.
+
+Active absorption (``wavemaker.absorption``, piston only): the paddle also absorbs the waves that
+come back to it (reflected by the far end) instead of re-reflecting them, as physical flumes do.
+A column-mass gauge at x_a (``wavemaker.absorption_x``) reads eta_M. What linear theory says
+the paddle's own motion makes there is subtracted: the progressive wave and the evanescent
+modes of the first-harmonic motion (:func:`~jaxmps.wavetheory.piston_near_field`, target plus
+correction) and the target's bound second harmonic. The rest is the incoming wave standing
+against the paddle, 2 cos(k x_a) eta_in(0, t), and the paddle adds U_c = -(omega / F)
+eta_in(0, t): the velocity whose wave cancels the incoming wave's reflection (Schaffer & Klopman
+2000; DualSPHysics' AWAS, Altomare et al. 2017). Because the paddle's own response is
+subtracted, the loop gain is only the model's error. Tuned to the design frequency (regular
+waves). The correction starts once the generated wave is established at the gauge (the
+near-field theory is for a steady wave, not for the ramp's transient): it is ramped in
+(raised cosine) over 2 T from the end of the paddle's ramp + 2 T; no reflected wave is back by
+then. Only the design frequency drives the paddle: eta_in's first harmonic over the last
+period (a sliding discrete Fourier transform over T / dt steps, exact for DC and every harmonic
+of omega) is what the correction absorbs, so a slowly changing mean level, which would be
+integrated into a drifting paddle, and reflected harmonics are left alone. The near field is
+applied to X_c minus its mean over the last period (a slow displacement spreads away as a long
+wave and raises nothing locally). X_c is pulled back to zero over 4 T (drift) and clipped to
++-S0/2 (what absorbing a fully reflected wave takes at gain 1). It moves the paddle only: its
+state [X_c, U_c, eta_in history, X_c history] is carried in :class:`~jaxmps.state.State`
+``paddle``.
 """
 
 from __future__ import annotations
@@ -14,12 +38,94 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
 from jaxmps import wavetheory
 from jaxmps.scene import Scene
 
-__all__ = ["Paddle", "make_paddle"]
+__all__ = ["ActiveAbsorption", "Paddle", "make_paddle"]
+
+
+def _ramp(t: Array, ramp_time: float) -> tuple[Array, Array]:
+    """Raised-cosine ramp r(t) (0 -> 1 over ramp_time s) and dr/dt (1/s)."""
+    if ramp_time <= 0:
+        return jnp.ones_like(t), jnp.zeros_like(t)
+    ph = jnp.clip(t / ramp_time, 0.0, 1.0)
+    r = 0.5 - 0.5 * jnp.cos(jnp.pi * ph)
+    dr = jnp.where(t < ramp_time, 0.5 * jnp.pi / ramp_time * jnp.sin(jnp.pi * ph), 0.0)
+    return r, dr
+
+
+@dataclass(frozen=True)
+class ActiveAbsorption:
+    """Constants of the piston's active absorption (numpy floats; see the module docstring).
+
+    x (m), width (m): the gauge's position from the paddle's mean face and its kernel
+    half-width; alpha (s), beta (-): the kernel-averaged first-harmonic near field, eta = alpha U
+    + beta X; standing (-): 2 <cos k (x + s)> over the kernel; bound (-): <cos 2 k s>, so that
+    the target's bound harmonic there is a2 bound cos 2 (k x - omega t); a2 (m) at stroke gain 1;
+    k (1/m), omega (rad/s); gain = omega / F (1/s); n_mean: steps per period (the ring
+    buffers' length); tau_drift (s); clip (m);
+    ramp_time (s): the paddle's ramp; start, ramp_in (s): the correction is ramped in over
+    [start, start + ramp_in]; reading0 (m): the gauge's column-mass reading at rest.
+    """
+
+    x: float
+    width: float
+    alpha: float
+    beta: float
+    standing: float
+    bound: float
+    a2: float
+    k: float
+    omega: float
+    gain: float
+    n_mean: int
+    tau_drift: float
+    clip: float
+    ramp_time: float
+    start: float
+    ramp_in: float
+    reading0: float
+
+    @property
+    def state_size(self) -> int:
+        """Length of the paddle state: X_c, U_c and two ring buffers of n_mean steps."""
+        return 2 + 2 * self.n_mean
+
+    def update(self, paddle_state: Array, eta_m: Array, x1: Array, u1: Array, step: Array,
+               stroke_gain: Array, dt: float) -> Array:
+        """Advance the paddle state (state_size,) from level k = ``step`` to k + 1.
+
+        ``eta_m`` (m): the gauge's elevation at level k (time t = k dt); ``x1`` (m), ``u1``
+        (m/s): the ramped first-harmonic target displacement and velocity at t;
+        ``stroke_gain``: the target's bound harmonic scales with its square. U_c is returned
+        as the displacement change over dt, so that the paddle's position and velocity stay
+        consistent when the clip acts.
+        """
+        nb = self.n_mean
+        xc, uc = paddle_state[0], paddle_state[1]
+        e_buf, x_buf = paddle_state[2:2 + nb], paddle_state[2 + nb:]
+        t = step.astype(eta_m.dtype) * dt
+        i = jnp.mod(step, nb)
+        x_buf = x_buf.at[i].set(xc)
+        r_t, _ = _ramp(t, self.ramp_time)
+        on, _ = _ramp(t + dt - self.start, self.ramp_in)  # 0 before start
+        bound = (self.a2 * self.bound * stroke_gain**2 * r_t**2
+                 * jnp.cos(2.0 * (self.k * self.x - self.omega * t)))
+        own = (self.alpha * (u1 + uc) + self.beta * (x1 + xc - jnp.mean(x_buf)) + bound)
+        e = (eta_m - own) / self.standing  # the incoming wave at the paddle face, m
+        e_buf = e_buf.at[i].set(e)
+        # First harmonic of the last period, evaluated now (slot i holds the present step): a
+        # sliding DFT at the bin 2 pi / (n_mean dt), omega to within dt / (2 T).
+        phase = (2.0 * jnp.pi / nb) * jnp.arange(nb, dtype=e.dtype)
+        c, s = jnp.sum(e_buf * jnp.cos(phase)), jnp.sum(e_buf * jnp.sin(phase))
+        e1 = (2.0 / nb) * (c * jnp.cos(phase[i]) + s * jnp.sin(phase[i]))
+        uc_new = -self.gain * on * e1 - xc / self.tau_drift
+        xc_new = jnp.clip(xc + dt * uc_new, -self.clip, self.clip)
+        head = jnp.stack([xc_new, (xc_new - xc) / dt])
+        return jnp.concatenate([head, e_buf, x_buf])
 
 
 @dataclass(frozen=True)
@@ -32,11 +138,22 @@ class Paddle:
     amp2: float  # second-harmonic amplitude at gain 1 (m), piston order 2 only
     ramp_time: float  # s
     depth: float  # m, flap hinge-to-SWL distance
+    absorption: ActiveAbsorption | None = None
 
     @property
     def max_travel(self) -> float:
-        """Largest excursion (m) at gain 1.5 (room for calibration)."""
-        return 1.5 * self.amp1 + 2.25 * abs(self.amp2)
+        """Largest excursion (m) at gain 1.5 (room for calibration), plus the active
+        absorption's largest correction."""
+        extra = self.absorption.clip if self.absorption is not None else 0.0
+        return 1.5 * self.amp1 + 2.25 * abs(self.amp2) + extra
+
+    def first_harmonic(self, t: Array, gain: Array) -> tuple[Array, Array]:
+        """Ramped first-harmonic displacement (m) and velocity (m/s) at the still-water level."""
+        w = self.omega
+        s = gain * self.amp1 * jnp.sin(w * t)
+        ds = gain * self.amp1 * w * jnp.cos(w * t)
+        r, dr = _ramp(t, self.ramp_time)
+        return r * s, dr * s + r * ds
 
     def signal(self, t: Array, gain: Array) -> tuple[Array, Array]:
         """Paddle displacement X(t) (m) and velocity dX/dt (m/s) at the still-water level."""
@@ -46,15 +163,18 @@ class Paddle:
             2 * w * t)
         if self.ramp_time <= 0:
             return s, ds
-        tr = self.ramp_time
-        ph = jnp.clip(t / tr, 0.0, 1.0)
-        ramp = 0.5 - 0.5 * jnp.cos(jnp.pi * ph)
-        dramp = jnp.where(t < tr, 0.5 * jnp.pi / tr * jnp.sin(jnp.pi * ph), 0.0)
-        return ramp * s, dramp * s + ramp * ds
+        r, dr = _ramp(t, self.ramp_time)
+        return r * s, dr * s + r * ds
 
-    def place(self, base: Array, t: Array, gain: Array) -> tuple[Array, Array]:
-        """Positions and velocities (M, 2) of paddle particles with rest positions ``base``."""
+    def place(self, base: Array, t: Array, gain: Array,
+              correction: tuple[Array, Array] | None = None) -> tuple[Array, Array]:
+        """Positions and velocities (M, 2) of paddle particles with rest positions ``base``.
+
+        ``correction``: the active absorption's (X_c m, U_c m/s), added to a piston's motion.
+        """
         x, dx = self.signal(t, gain)
+        if correction is not None:
+            x, dx = x + correction[0], dx + correction[1]
         if self.kind == "piston":
             pos = base + jnp.stack([x, 0.0 * x])[None, :]
             vel = jnp.broadcast_to(jnp.stack([dx, 0.0 * dx]), base.shape)
@@ -70,18 +190,46 @@ class Paddle:
         return pos, vel
 
 
+def absorption_constants(case: wavetheory.WaveCase, x: float, width: float, amp1: float,
+                         ramp_time: float, dt: float, reading0: float = 0.0
+                         ) -> ActiveAbsorption:
+    """The active absorption's constants for gauge position ``x`` and kernel half-width
+    ``width`` (m): near-field response averaged over the gauges' kernel
+    K(s) = 35/(32 b) (1 - (s/b)^2)^3 by 64-point Gauss-Legendre quadrature."""
+    nodes, weights = np.polynomial.legendre.leggauss(64)
+    s = nodes * width
+    wk = weights * width * 35.0 / (32.0 * width) * (1.0 - nodes**2) ** 3
+    alpha, beta = wavetheory.piston_near_field(case, x + s)
+    return ActiveAbsorption(
+        x=float(x), width=float(width), alpha=float(np.sum(wk * alpha)),
+        beta=float(np.sum(wk * beta)),
+        standing=float(2.0 * np.sum(wk * np.cos(case.k * (x + s)))),
+        bound=float(np.sum(wk * np.cos(2.0 * case.k * s))), a2=float(case.a2),
+        k=float(case.k), omega=float(case.omega), gain=float(case.omega / case.biesel_piston),
+        n_mean=max(1, round(case.period / dt)), tau_drift=4.0 * case.period,
+        clip=float(amp1),
+        ramp_time=float(ramp_time), start=float(ramp_time + 2.0 * case.period),
+        ramp_in=2.0 * case.period, reading0=float(reading0))
+
+
 def make_paddle(scene: Scene) -> Paddle:
-    """Paddle of a flume scene from its wave keys (theoretical stroke at gain 1)."""
+    """Paddle of a flume scene from its wave keys (theoretical stroke at gain 1). With
+    ``wavemaker.absorption`` the absorption's ``reading0`` is 0 here: the model fills it in
+    from the particles at rest."""
     case = wavetheory.describe(scene["wave.height"], scene["wave.period"], scene.water_depth,
                                g=scene["physics.g"])
     kind = scene["wavemaker.kind"]
+    ramp_time = float(scene["wave.ramp_periods"] * scene["wave.period"])
     if kind == "piston":
         amp1 = 0.5 * case.stroke_piston
         amp2 = case.madsen_x2 if scene["wave.order"] == 2 else 0.0
     else:
         amp1, amp2 = 0.5 * wavetheory.flap_stroke(case), 0.0
+    absorption = None
+    if scene["wavemaker.absorption"]:
+        absorption = absorption_constants(
+            case, scene["wavemaker.absorption_x"],
+            scene["gauges.width"] * scene["particles.spacing"], amp1, ramp_time,
+            scene["time.dt"])
     return Paddle(kind=kind, omega=float(case.omega), amp1=float(amp1), amp2=float(amp2),
-                  ramp_time=float(scene["wave.ramp_periods"] * scene["wave.period"]),
-                  depth=float(scene.water_depth))
-
-
+                  ramp_time=ramp_time, depth=float(scene.water_depth), absorption=absorption)

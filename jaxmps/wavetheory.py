@@ -40,7 +40,9 @@ __all__ = [
     "flap_stroke",
     "free_second_harmonic_beat_length",
     "madsen_ok",
+    "evanescent_wavenumbers",
     "piston_displacement",
+    "piston_near_field",
     "piston_velocity",
     "stokes2_elevation",
     "stokes2_velocity",
@@ -476,3 +478,47 @@ def free_second_harmonic_beat_length(case: WaveCase) -> float:
     """
     k2 = wavenumber(0.5 * case.period, case.depth, g=case.g)
     return 2.0 * math.pi / abs(k2 - 2.0 * case.k)
+
+
+def evanescent_wavenumbers(case: WaveCase, n_modes: int = 400) -> np.ndarray:
+    """Wavenumbers k_n (n_modes,), 1/m, of the evanescent modes: omega^2 = -g k_n tan(k_n h).
+
+    The n-th root has k_n h in ((n - 1/2) pi, n pi); found by bisection (60 halvings).
+    """
+    w2h = case.omega**2 * case.depth / case.g
+    n = np.arange(1, n_modes + 1, dtype=float)
+    lo, hi = (n - 0.5) * np.pi + 1e-12, n * np.pi - 1e-12
+    for _ in range(60):  # f(q) = q tan q + omega^2 h / g rises from -inf to w2h on (lo, hi)
+        mid = 0.5 * (lo + hi)
+        neg = mid * np.tan(mid) + w2h < 0.0
+        lo, hi = np.where(neg, mid, lo), np.where(neg, hi, mid)
+    return 0.5 * (lo + hi) / case.depth
+
+
+def piston_near_field(case: WaveCase, x: ArrayLike, n_modes: int = 400
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Linear elevation in front of a piston paddle, with its evanescent modes (Havelock 1929).
+
+    For a paddle moving harmonically at the case's frequency with displacement X(t) and velocity
+    U(t) = dX/dt (uniform over the depth), the first-order elevation at distance ``x`` (m, from
+    the paddle's mean face; any shape) is eta(x, t) = alpha(x) U(t) + beta(x) X(t), with
+
+        alpha = (F / omega) cos(k x),
+        beta = F sin(k x) - (omega^2 / g) sum_n sin(k_n h) cos(k_n h) / (k_n^2 N_n) e^{-k_n x},
+
+    F = H/S0 the Biesel piston function and N_n = (2 k_n h + sin 2 k_n h) / (4 k_n). The first
+    terms are the progressive wave (H/2) cos(k x - omega t) for X = (S0/2) sin(omega t); the sum
+    is the local standing field, in phase with the displacement (a piston pushed forward raises
+    the water in front of it), decaying over about h/pi. Returns (alpha (s), beta (-)).
+    """
+    x = np.asarray(x, dtype=float)
+    f = case.biesel_piston
+    w = case.omega
+    alpha = (f / w) * np.cos(case.k * x)
+    kn = evanescent_wavenumbers(case, n_modes)
+    q = kn * case.depth
+    norm = (2.0 * q + np.sin(2.0 * q)) / (4.0 * kn)
+    coef = -(w**2 / case.g) * np.sin(q) * np.cos(q) / (kn**2 * norm)
+    beta = f * np.sin(case.k * x) + np.sum(
+        coef * np.exp(-np.multiply.outer(x, kn)), axis=-1)
+    return alpha, beta

@@ -98,14 +98,19 @@ def test_sigkill_mid_run_then_resume_matches_the_uninterrupted_run(tmp_path):
         assert f.attrs["wall_time_s"] > 0
 
 
-def test_resume_after_an_exception_returns_the_whole_run(tmp_path):
+@pytest.mark.parametrize("absorption", [False, True])
+def test_resume_after_an_exception_returns_the_whole_run(tmp_path, absorption):
     """Python API: a run stopped by an exception in its progress callback keeps its file;
-    simulate.resume continues it and returns the series from t = 0."""
+    simulate.resume continues it and returns the series from t = 0. With active absorption
+    the paddle's state (its correction and the last period's history) is part of the
+    checkpoint and comes back bit for bit."""
     from jaxmps import load_scene
     from jaxmps.scene import parse_override
     from jaxmps.simulate import resume, simulate
 
     over = dict(parse_override(s) for s in SETS[1::2])
+    if absorption:
+        over["wavemaker.absorption"] = True
     scene = load_scene("stokes2", over)
     full = simulate(scene)
     out = tmp_path / "stopped.h5"
@@ -129,6 +134,10 @@ def test_resume_after_an_exception_returns_the_whole_run(tmp_path):
     assert np.abs(res.gauge_eta - full.gauge_eta).max() <= 1e-5 * np.abs(full.gauge_eta).max()
     assert np.array_equal(res.gauge_eta, full.gauge_eta)
     assert np.array_equal(np.asarray(res.state.position), np.asarray(full.state.position))
+    assert np.array_equal(np.asarray(res.state.paddle), np.asarray(full.state.paddle))
+    assert res.state.paddle.size == (2 + 2 * 500 if absorption else 0)  # T / dt = 500
+    if absorption:
+        assert np.abs(np.asarray(full.state.paddle)[2:]).max() > 0.0  # a history to restore
     for k, v in full.diagnostics.items():
         assert np.array_equal(res.diagnostics[k], v), k
 
@@ -178,10 +187,12 @@ def test_checkpoint_round_trips_exactly(tmp_path, dtype, bits):
              for k in STATE_FIELDS[:5]}
     state["time"] = np.asarray(floats(()), dtype)
     state["step"] = np.int32(123456)
+    state["paddle"] = floats((7,))  # the active absorption's state
     idx = rng.integers(0, n + 1, size=(n, 9)).astype(np.int32)
     path = tmp_path / "c.h5"
     w = Writer(path, np.zeros(n, np.int8), "{}", 'type = "tank"\n', {}, gauge_x=np.array([0.5]),
-               dtype=dtype, params={"delta": dtype(0.05), "stroke_gain": dtype(1.0)})
+               dtype=dtype, params={"delta": dtype(0.05), "stroke_gain": dtype(1.0)},
+               paddle_size=7)
     w.gauge_raw0(np.asarray([0.4375], dtype))
     w.checkpoint(state, idx, state["position"], 17, 1.25)
     with pytest.raises(TypeError, match="position"):  # no silent rounding

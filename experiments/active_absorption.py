@@ -1,0 +1,106 @@
+"""Active absorption at the paddle against a fully reflecting end wall.
+
+The hard case for the paddle's absorption (``wavemaker.absorption``, jaxmps/wavemaker.py): the
+seed flume with no far-end absorber (``absorber.kind = none``), so every wave comes back. A
+paddle without absorption re-reflects it, and the flume fills up as a resonator; with it the
+paddle should keep sending the target wave and swallow what comes back. This is the
+validation DualSPHysics gives for its AWAS (a piston and a vertical wall). Both runs
+(coarse by default: l0 = 0.04 m, dt = 4 ms, c = 50 m/s), per block of 2 periods: the incident
+and reflected amplitudes by the three-gauge method at x = 6.0, 6.7, 7.5 m, the height at every
+gauge and the largest paddle correction |X_c|. Writes experiments/results/NAME.json and .png.
+
+    python experiments/active_absorption.py [--set key=value ...] [--duration 40]
+        [--name active_absorption]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
+
+from jaxmps import load_scene, metrics, simulate  # noqa: E402
+from jaxmps.analysis import wave_case  # noqa: E402
+from jaxmps.scene import parse_override  # noqa: E402
+
+BASE = {"particles.spacing": 0.04, "time.dt": 0.004, "physics.c": 50.0,
+        "absorber.kind": "none"}
+XS = (6.0, 6.7, 7.5)
+BLOCK_PERIODS = 2
+
+
+def run(over: dict, absorption: bool) -> dict:
+    scene = load_scene("stokes2", {**over, "wavemaker.absorption": absorption})
+    case = wave_case(scene)
+    res = simulate(scene)
+    t, eta = res.gauge_t, res.gauge_eta
+    gx = list(scene["gauges.x"])
+    idx = [gx.index(x) for x in XS]
+    xc = res.diagnostics.get("paddle_offset", np.zeros(res.n_steps))
+    t_step = np.arange(1, xc.size + 1) * scene["time.dt"]
+    span = BLOCK_PERIODS * case.period
+    blocks = []
+    for a in np.arange(span, t[-1] - span + 1e-9, span):
+        m = metrics.window_mask(t, a, a + span)
+        r = metrics.reflection_three_gauge(t[m], eta[m][:, idx].T, np.asarray(XS), case.k,
+                                           case.omega)
+        ms = (t_step >= a) & (t_step < a + span)
+        blocks.append({"t0": float(a), "t1": float(a + span),
+                       "a_incident": float(r["a_incident"]),
+                       "a_reflected": float(r["a_reflected"]), "Kr": float(r["Kr"]),
+                       "heights": {f"{x:g}": metrics.mean_wave_height(t[m], eta[m, g])
+                                   for g, x in enumerate(gx)},
+                       "max_abs_paddle_offset_m": float(np.abs(xc[ms]).max())})
+        b = blocks[-1]
+        print(f"{'on ' if absorption else 'off'} {a:5.1f}-{a + span:5.1f} s: A = "
+              f"{b['a_incident']:.4f} B = {b['a_reflected']:.4f} m, |X_c| <= "
+              f"{1e3 * b['max_abs_paddle_offset_m']:.1f} mm", flush=True)
+    return {"absorption": absorption, "particles": res.n_particles, "steps": res.n_steps,
+            "wall_time_s": res.wall_time_s, "target_amplitude_m": case.a1,
+            "stroke_amplitude_m": 0.5 * case.stroke_piston,
+            "absorption_x_m": scene["wavemaker.absorption_x"] if absorption else None,
+            "blocks": blocks}
+
+
+def plot(rows: list[dict], name: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for r in rows:
+        tc = [0.5 * (b["t0"] + b["t1"]) for b in r["blocks"]]
+        lab = "with active absorption" if r["absorption"] else "without"
+        a1.plot(tc, [b["a_incident"] for b in r["blocks"]], "o-", label=f"incident, {lab}")
+        a1.plot(tc, [b["a_reflected"] for b in r["blocks"]], "s--", label=f"reflected, {lab}")
+        a2.plot(tc, [1e3 * b["max_abs_paddle_offset_m"] for b in r["blocks"]], "o-", label=lab)
+    a1.axhline(rows[0]["target_amplitude_m"], color="k", lw=0.8, label="target H/2")
+    a1.set_ylabel("amplitude at 6-7.5 m (m)")
+    a1.legend(fontsize=7)
+    a2.set_ylabel("max |X_c| (mm)")
+    a2.set_xlabel("block centre (s)")
+    fig.tight_layout()
+    save_figure(fig, name)
+
+
+def main() -> None:
+    ap = scene_parser(__doc__.splitlines()[0], "active_absorption")
+    ap.add_argument("--duration", type=float, default=40.0, help="simulated time, s")
+    args = ap.parse_args()
+    if args.scene != "stokes2":
+        raise SystemExit("--scene: this experiment runs the stokes2 scene only")
+    over = {**BASE, **dict(parse_override(s) for s in args.sets), "time.duration": args.duration}
+    rows = [run(over, True), run(over, False)]
+    write_json(f"{args.name}.json", {"overrides": over, "gauges": list(XS),
+                                     "block_periods": BLOCK_PERIODS, "machine": machine(),
+                                     "command": "python " + " ".join(sys.argv), "runs": rows})
+    plot(rows, args.name)
+
+
+if __name__ == "__main__":
+    main()
