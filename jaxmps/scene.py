@@ -590,6 +590,10 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             warnings.append(f"particles.spacing: {out['particles.spacing']!r} m gives "
                             f"{out['wave.height'] / out['particles.spacing']:.1f} particles per "
                             "wave height (< 8: expect a damped, noisy wave)")
+    if (scene_type == "flume" and not out["wavemaker.absorption"]
+            and out["wavemaker.absorption_x"] != 0.0):
+        warnings.append(f"wavemaker.absorption_x: {out['wavemaker.absorption_x']!r} m has no "
+                        "effect while wavemaker.absorption = false")
     if scene_type == "flume" and out["absorber.kind"] != "none":
         x_abs = out["flume.length"] - out["absorber.length"]
         for x in out["gauges.x"]:

@@ -61,6 +61,8 @@ def test_absorption_keys_are_derived_and_checked():
         load_scene("stokes2", {"wavemaker.absorption": True, "wavemaker.absorption_x": 0.1})
     with pytest.raises(SceneError, match=r"wavemaker.absorption_x: 11.0 m .* beyond x = 10\.5"):
         load_scene("stokes2", {"wavemaker.absorption": True, "wavemaker.absorption_x": 11.0})
+    assert any("has no effect" in w for w in
+               load_scene("stokes2", {"wavemaker.absorption_x": 0.5}).warnings)
     # Without it the model carries no paddle state and no absorption constants.
     m = make_model(load_scene("small_flume"))
     assert m.paddle.absorption is None and m.paddle_state_size == 0
