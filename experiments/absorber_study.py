@@ -26,13 +26,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
 from long_run import BLOCK_PERIODS, REFLECTION_GAUGES, block_heights, block_reflection  # noqa: E402,E501
+from stokes2_seed import reflection  # noqa: E402
 
-from jaxmps import load_scene, metrics, simulate  # noqa: E402
+from jaxmps import load_scene, simulate  # noqa: E402
 from jaxmps.analysis import wave_case, window  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 
@@ -68,11 +67,11 @@ def run_variant(name: str, over: dict) -> dict:
     case = wave_case(scene)
     res = simulate(scene)
     t, eta = res.gauge_t, res.gauge_eta
-    t0 = max(window(scene, x, float(t[-1]))[0] for x in REFLECTION_GAUGES)
-    m = t >= t0
-    idx = [list(scene["gauges.x"]).index(x) for x in REFLECTION_GAUGES]
-    whole = metrics.reflection_three_gauge(t[m], eta[m][:, idx].T,
-                                           np.asarray(REFLECTION_GAUGES), case.k, case.omega)
+    whole = reflection(scene, t, eta, REFLECTION_GAUGES)
+    if whole is None:
+        raise SystemExit(f"--duration: {scene['time.duration']!r} s leaves under 2 periods of "
+                         "steady window at the reflection gauges; run longer")
+    t0 = whole["window"][0]
     heights = []
     for g, x in enumerate(scene["gauges.x"]):
         tg, _ = window(scene, x, float(t[-1]))

@@ -22,6 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
+from long_run import REFLECTION_GAUGES, block_reflection  # noqa: E402
 
 from jaxmps import load_scene, metrics, simulate  # noqa: E402
 from jaxmps.analysis import wave_case  # noqa: E402
@@ -29,7 +30,6 @@ from jaxmps.scene import parse_override  # noqa: E402
 
 BASE = {"particles.spacing": 0.04, "time.dt": 0.004, "physics.c": 50.0,
         "absorber.kind": "none"}
-XS = (6.0, 6.7, 7.5)
 BLOCK_PERIODS = 2
 
 
@@ -39,23 +39,17 @@ def run(over: dict, absorption: bool) -> dict:
     res = simulate(scene)
     t, eta = res.gauge_t, res.gauge_eta
     gx = list(scene["gauges.x"])
-    idx = [gx.index(x) for x in XS]
     xc = res.diagnostics.get("paddle_offset", np.zeros(res.n_steps))
     t_step = np.arange(1, xc.size + 1) * scene["time.dt"]
     span = BLOCK_PERIODS * case.period
-    blocks = []
-    for a in np.arange(span, t[-1] - span + 1e-9, span):
+    blocks = block_reflection(scene, t, eta, span, periods=BLOCK_PERIODS)
+    for b in blocks:
+        a = b["t0"]
         m = metrics.window_mask(t, a, a + span)
-        r = metrics.reflection_three_gauge(t[m], eta[m][:, idx].T, np.asarray(XS), case.k,
-                                           case.omega)
         ms = (t_step >= a) & (t_step < a + span)
-        blocks.append({"t0": float(a), "t1": float(a + span),
-                       "a_incident": float(r["a_incident"]),
-                       "a_reflected": float(r["a_reflected"]), "Kr": float(r["Kr"]),
-                       "heights": {f"{x:g}": metrics.mean_wave_height(t[m], eta[m, g])
-                                   for g, x in enumerate(gx)},
-                       "max_abs_paddle_offset_m": float(np.abs(xc[ms]).max())})
-        b = blocks[-1]
+        b["heights"] = {f"{x:g}": metrics.mean_wave_height(t[m], eta[m, g])
+                        for g, x in enumerate(gx)}
+        b["max_abs_paddle_offset_m"] = float(np.abs(xc[ms]).max())
         print(f"{'on ' if absorption else 'off'} {a:5.1f}-{a + span:5.1f} s: A = "
               f"{b['a_incident']:.4f} B = {b['a_reflected']:.4f} m, |X_c| <= "
               f"{1e3 * b['max_abs_paddle_offset_m']:.1f} mm", flush=True)
@@ -96,7 +90,7 @@ def main() -> None:
         raise SystemExit("--scene: this experiment runs the stokes2 scene only")
     over = {**BASE, **dict(parse_override(s) for s in args.sets), "time.duration": args.duration}
     rows = [run(over, True), run(over, False)]
-    write_json(f"{args.name}.json", {"overrides": over, "gauges": list(XS),
+    write_json(f"{args.name}.json", {"overrides": over, "gauges": list(REFLECTION_GAUGES),
                                      "block_periods": BLOCK_PERIODS, "machine": machine(),
                                      "command": "python " + " ".join(sys.argv), "runs": rows})
     plot(rows, args.name)

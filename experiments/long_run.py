@@ -49,15 +49,17 @@ def block_heights(t: np.ndarray, eta: np.ndarray, t0: float, period: float) -> l
     return out
 
 
-def block_reflection(scene, t: np.ndarray, eta: np.ndarray, t0: float) -> list[dict]:
-    """Reflection coefficient Kr (three-gauge method at REFLECTION_GAUGES, fundamental) over
-    each complete block of BLOCK_PERIODS periods from t0; [] when a gauge is missing."""
+def block_reflection(scene, t: np.ndarray, eta: np.ndarray, t0: float,
+                     periods: int = BLOCK_PERIODS) -> list[dict]:
+    """Reflection coefficient Kr and the incident / reflected amplitudes (m; three-gauge method
+    at REFLECTION_GAUGES, fundamental) over each complete block of ``periods`` periods from
+    t0; [] when a gauge is missing."""
     case = wave_case(scene)
     gx = list(scene["gauges.x"])
     if not all(x in gx for x in REFLECTION_GAUGES):
         return []
     idx = [gx.index(x) for x in REFLECTION_GAUGES]
-    span = BLOCK_PERIODS * case.period
+    span = periods * case.period
     out = []
     for b in range(int((t[-1] - t0) // span)):
         a = t0 + b * span

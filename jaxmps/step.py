@@ -178,7 +178,6 @@ class Model:
         awas = paddle.absorption if paddle is not None else None
         if awas is not None:
             x_awas = jnp.asarray([awas.x], self.dtype)
-            width_awas = sc["gauges.width"] * l0
         gvec = jnp.asarray([0.0, -g], self.dtype)
         x_min, z_min, x_max, z_max = self.particles.bounds
         absorb = None
@@ -237,7 +236,7 @@ class Model:
             correction = None
             if awas is not None:
                 tk = state.step.astype(state.time.dtype) * dt
-                eta_m = gauges_mod.column_mass(pos, fluid, x_awas, l0, width_awas)[0]
+                eta_m = gauges_mod.column_mass(pos, fluid, x_awas, l0, awas.width)[0]
                 x1, u1 = paddle.first_harmonic(tk, params.stroke_gain)
                 paddle_state = awas.update(state.paddle, eta_m - awas.reading0, x1, u1,
                                            state.step, params.stroke_gain, dt)
@@ -376,7 +375,7 @@ def make_model(scene: Scene) -> Model:
         raw0 = gauges_mod.column_mass(jnp.asarray(particles.position, dtype),
                                       jnp.asarray(fluid), jnp.asarray([paddle.absorption.x],
                                                                       dtype),
-                                      l0, scene["gauges.width"] * l0)[0]
+                                      l0, paddle.absorption.width)[0]
         paddle = dataclasses.replace(paddle, absorption=dataclasses.replace(
             paddle.absorption, reading0=float(raw0)))
     return Model(scene=scene, particles=particles, plan=plan, dtype=dtype, dt=dt,
