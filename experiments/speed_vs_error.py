@@ -59,7 +59,7 @@ RUNS: dict[str, dict] = {
     "l0_0.025_dt2ms": {"particles.spacing": 0.025, "time.dt": 0.002},
     "l0_0.020_dt2ms": {"particles.spacing": 0.02, "time.dt": 0.002},
     "l0_0.040_dt1ms": {"particles.spacing": 0.04, "time.dt": 0.001},
-    # The derived skin (solver.skin = 0: max(0.3, 3 u_ref dt / l0), 0.446 and 0.571 l0 here),
+    # The derived skin (solver.skin = 0: max(0.3, 3 u_ref dt / l0), 0.357, 0.446 and 0.571 l0),
     # against the pinned 0.3 l0 of the rows of the same name without the suffix.
     "l0_0.032_dt4ms_skinauto": {"particles.spacing": 0.032, "time.dt": 0.004,
                                 "solver.skin": 0.0},
@@ -70,6 +70,10 @@ RUNS: dict[str, dict] = {
     "l0_0.025_dt4ms_c50_skinauto": {"particles.spacing": 0.025, "time.dt": 0.004,
                                     "physics.c": 50.0, "solver.skin": 0.0},
     "l0_0.032_dt4ms_c50_skinauto": {"particles.spacing": 0.032, "time.dt": 0.004,
+                                    "physics.c": 50.0, "solver.skin": 0.0},
+    # The coarsest spacing with the same settings: is the default scene's l0 = 0.032 m on the
+    # front, or does 0.04 m do as well in less time?
+    "l0_0.040_dt4ms_c50_skinauto": {"particles.spacing": 0.04, "time.dt": 0.004,
                                     "physics.c": 50.0, "solver.skin": 0.0},
 }
 # Solver and physics choices, each one change against l0_0.040_dt4ms (the cheapest run). The
