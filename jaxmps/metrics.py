@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 __all__ = [
     "gauge_scores",
     "harmonic_fit",
+    "incident_decay_fit",
     "mean_wave_height",
     "mean_wave_period",
     "pearson_r",
@@ -308,6 +309,48 @@ def reflection_three_gauge(
     return _reflection_result(
         complex(coef[0]), complex(coef[1]), residual=resid, cond=float(np.linalg.cond(m))
     )
+
+
+def incident_decay_fit(
+    xs: ArrayLike,
+    z: ArrayLike,
+    k: float,
+    mu_range: tuple[float, float] = (-0.02, 0.15),
+    n_mu: int = 171,
+    k_tolerance: float = 0.05,
+    n_k: int = 41,
+) -> dict[str, float]:
+    """Fit first-harmonic complex amplitudes along a flume to a decaying incident wave plus a
+    reflected one: Z(x) ~ A exp(-(mu + i k') x) + B exp(i k' x).
+
+    ``z`` (G,) are the gauges' complex first harmonics (``harmonic_fit(...)["complex"][0]``, so
+    an incident wave is Re[A exp(-i k x) exp(i omega t)]) at positions ``xs`` (G,) m, G >= 5.
+    A and B are solved by least squares on a grid of the spatial decay rate mu (1/m, ``n_mu``
+    values over ``mu_range``) and the wavenumber k' (``n_k`` values within ``k_tolerance`` of
+    ``k``, 1/m); the best grid point is returned, so mu is resolved to the grid step
+    (0.001 1/m by default).
+
+    Returns:
+        dict with ``mu`` (1/m), ``k`` (1/m), ``a_incident`` = |A| (m, at x = 0),
+        ``a_reflected`` = |B| (m), ``Kr`` = |B|/|A| and ``residual`` (rms misfit over |A|).
+    """
+    xs = np.asarray(xs, dtype=float)
+    z = np.asarray(z, dtype=complex)
+    if xs.ndim != 1 or z.shape != xs.shape or xs.size < 5:
+        raise ValueError(f"need xs and z of the same shape (G,), G >= 5; got {xs.shape}, "
+                         f"{z.shape}")
+    best = None
+    for mu in np.linspace(mu_range[0], mu_range[1], n_mu):
+        for kk in np.linspace((1.0 - k_tolerance) * k, (1.0 + k_tolerance) * k, n_k):
+            m = np.stack([np.exp(-(mu + 1j * kk) * xs), np.exp(1j * kk * xs)], axis=1)
+            coef, *_ = np.linalg.lstsq(m, z, rcond=None)
+            res = float(np.sum(np.abs(m @ coef - z) ** 2))
+            if best is None or res < best[0]:
+                best = (res, float(mu), float(kk), coef)
+    res, mu, kk, coef = best
+    a, b = float(abs(coef[0])), float(abs(coef[1]))
+    return {"mu": mu, "k": kk, "a_incident": a, "a_reflected": b, "Kr": b / a,
+            "residual": float(np.sqrt(res / xs.size)) / a}
 
 
 def gauge_scores(

@@ -172,3 +172,27 @@ def test_gauge_scores() -> None:
     assert s["n_waves"] >= 14
     # R of two cosines with phase lag 0.05 rad over whole-ish periods: cos(0.05) to ~1e-3.
     assert s["R"] == pytest.approx(math.cos(0.05), abs=1e-3)
+
+
+def test_incident_decay_fit_recovers_decay_and_reflection() -> None:
+    """A decaying incident wave (mu = 0.03 1/m, k 1 % off the given one) plus a 5 % reflected
+    wave, at 18 gauges whose first harmonics come from 12 s series with 1 mm noise per sample
+    (7 % of the amplitude), as the linear-case experiment measures them: mu to 0.003 1/m (three
+    grid steps of 0.001), the incident amplitude to 1 %, Kr to 0.01, k to 0.01 1/m."""
+    rng = np.random.default_rng(3)
+    omega, k_true, mu, a, kr = math.pi, 1.42, 0.03, 0.015, 0.05
+    t = np.arange(0.0, 12.0, 0.02)
+    xs = np.arange(1.0, 5.26, 0.25)
+    z = []
+    for x in xs:
+        eta = (a * np.exp(-mu * x) * np.cos(k_true * x - omega * t)
+               + kr * a * np.cos(k_true * x + omega * t + 0.7)
+               + 0.001 * rng.standard_normal(t.size))
+        z.append(mt.harmonic_fit(t, eta, omega, 1)["complex"][0])
+    f = mt.incident_decay_fit(xs, np.array(z), 1.4055)
+    assert abs(f["mu"] - mu) <= 0.003
+    assert abs(f["a_incident"] / a - 1.0) <= 0.01
+    assert abs(f["Kr"] - kr) <= 0.01
+    assert abs(f["k"] - k_true) <= 0.01
+    with pytest.raises(ValueError, match="G >= 5"):
+        mt.incident_decay_fit(xs[:4], np.array(z[:4]), 1.4)
