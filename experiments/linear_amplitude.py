@@ -63,35 +63,60 @@ def decay_fit(gauges: list[dict], k_theory: float, height: float,
             "residual_rms_over_a": f["residual"]}
 
 
+def first_harmonics(scene, t: np.ndarray, eta: np.ndarray) -> list[dict]:
+    """Per gauge (``eta`` (T, G) m at times ``t`` (T,) s): the steady window, the first-harmonic
+    height 2 A_1 and its complex amplitude from a 3-harmonic fit, the mean zero-down-crossing
+    height; a gauge whose window is shorter than a period gets a note instead."""
+    case = wave_case(scene)
+    omega = 2.0 * np.pi / case.period
+    out = []
+    for g, x in enumerate(scene["gauges.x"]):
+        t0, t1 = window(scene, x, float(t[-1]))
+        if t1 - t0 < case.period:
+            out.append({"x": x, "note": "record too short for the window"})
+            continue
+        m = metrics.window_mask(t, t0, t1)
+        fit = metrics.harmonic_fit(t[m], eta[m, g], omega, n_harmonics=3)
+        h_zc = metrics.mean_wave_height(t[m], eta[m, g])
+        out.append({
+            "x": x, "window": [t0, t1],
+            "height_first": fit["height_first"],
+            "height_first_error": fit["height_first"] / scene["wave.height"] - 1.0,
+            "height_zero_crossing": h_zc,
+            "height_zero_crossing_error": h_zc / scene["wave.height"] - 1.0,
+            "second_harmonic_ratio": float(fit["amplitudes"][1] / fit["amplitudes"][0]),
+            "first_harmonic_complex": [float(fit["complex"][0].real),
+                                       float(fit["complex"][0].imag)],
+        })
+    return out
+
+
 def width_check(scene, res, widths: list[float]) -> list[dict]:
     """Recompute the column-mass gauges from the run's frames with kernel half-widths
     ``widths`` (l0) and redo the per-gauge first harmonics and the decay fit for each: whether
     the gauge kernel (its lattice ripple, its smoothing) shapes the measured loss."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxmps.gauges import column_mass
     from jaxmps.geometry import Kind
     from jaxmps.simulate import runner_for
 
-    fluid = np.asarray(runner_for(scene).model.kind) == Kind.FLUID
-    t = np.array([f[0] for f in res.frames])
-    x_p = np.stack([np.asarray(f[1])[fluid, 0] for f in res.frames])  # (F, N_fluid)
-    case = wave_case(scene)
-    omega = 2.0 * np.pi / case.period
-    l0 = scene["particles.spacing"]
+    fluid = jnp.asarray(np.asarray(runner_for(scene).model.kind) == Kind.FLUID)
+    xg = jnp.asarray(scene["gauges.x"])
+    # The frames' float32 times, replaced by the gauges' float64 ones (the same instants), so
+    # the windows hold the same samples as the in-scan gauges'.
+    t_frames = np.array([f[0] for f in res.frames])
+    t = np.asarray(res.gauge_t)[:len(t_frames)]
+    if len(t) != len(t_frames) or not np.allclose(t, t_frames, atol=1e-5):
+        raise RuntimeError("frames and gauge samples are not at the same times")
     out = []
     for bw in widths:
-        b = bw * l0
-        gauges = []
-        for x in scene["gauges.x"]:
-            q = (x_p - x) / b
-            rd = np.where(np.abs(q) < 1.0, (1.0 - q * q) ** 3, 0.0).sum(1) * (
-                35.0 / (32.0 * b)) * l0 * l0
-            t0, t1 = window(scene, x, float(t[-1]))
-            m = metrics.window_mask(t, t0, t1)
-            fit = metrics.harmonic_fit(t[m], (rd - rd[0])[m], omega, n_harmonics=3)
-            gauges.append({"x": x, "height_first_error":
-                           fit["height_first"] / scene["wave.height"] - 1.0,
-                           "first_harmonic_complex": [float(fit["complex"][0].real),
-                                                      float(fit["complex"][0].imag)]})
-        fit = decay_fit(gauges, case.k, scene["wave.height"])
+        read = jax.jit(lambda p, b=bw * scene["particles.spacing"]: column_mass(
+            p, fluid, xg, scene["particles.spacing"], b))
+        rd = np.stack([np.asarray(read(jnp.asarray(f[1]))) for f in res.frames])  # (F, G) m
+        gauges = [q for q in first_harmonics(scene, t, rd - rd[0]) if "note" not in q]
+        fit = decay_fit(gauges, wave_case(scene).k, scene["wave.height"])
         e = np.array([g["height_first_error"] for g in gauges])
         out.append({"width_l0": bw, "height_first_error_mean": float(e.mean()),
                     "height_first_error_sd": float(e.std()), "decay_fit": fit})
@@ -109,31 +134,14 @@ def run_one(over: dict, scene_name: str, widths: list[float] | None = None) -> d
         over = {**over, "output.frame_interval": base["gauges.interval"]}
     scene = load_scene(scene_name, over)
     res = simulate(scene, keep_frames=bool(widths))
-    t, eta = res.gauge_t, res.gauge_eta
     case = wave_case(scene)
-    omega = 2.0 * np.pi / case.period
-    gauges = []
-    for g, x in enumerate(scene["gauges.x"]):
-        t0, t1 = window(scene, x, float(t[-1]))
-        m = metrics.window_mask(t, t0, t1)
-        if t1 - t0 < case.period:
-            gauges.append({"x": x, "note": "record too short for the window"})
-            continue
-        fit = metrics.harmonic_fit(t[m], eta[m, g], omega, n_harmonics=3)
-        h_zc = metrics.mean_wave_height(t[m], eta[m, g])
-        gauges.append({
-            "x": x, "window": [t0, t1],
-            "height_first": fit["height_first"],
-            "height_first_error": fit["height_first"] / scene["wave.height"] - 1.0,
-            "height_zero_crossing": h_zc,
-            "height_zero_crossing_error": h_zc / scene["wave.height"] - 1.0,
-            "second_harmonic_ratio": float(fit["amplitudes"][1] / fit["amplitudes"][0]),
-            "first_harmonic_complex": [float(fit["complex"][0].real),
-                                       float(fit["complex"][0].imag)],
-        })
-        print(f"H = {scene['wave.height']:g} m, x = {x:g} m: 2 A1 {fit['height_first']:.4f} m "
-              f"({100 * gauges[-1]['height_first_error']:+.1f} %), zero-crossing {h_zc:.4f} m "
-              f"({100 * gauges[-1]['height_zero_crossing_error']:+.1f} %)", flush=True)
+    gauges = first_harmonics(scene, res.gauge_t, res.gauge_eta)
+    for q in gauges:
+        if "note" not in q:
+            print(f"H = {scene['wave.height']:g} m, x = {q['x']:g} m: 2 A1 "
+                  f"{q['height_first']:.4f} m ({100 * q['height_first_error']:+.1f} %), "
+                  f"zero-crossing {q['height_zero_crossing']:.4f} m "
+                  f"({100 * q['height_zero_crossing_error']:+.1f} %)", flush=True)
     fit = decay_fit(gauges, case.k, scene["wave.height"])
     if fit is not None:
         print(f"H = {scene['wave.height']:g} m: incident at the paddle "
