@@ -731,15 +731,17 @@ def _allowed(key: Key) -> str:
 
 def _check_absorption(out: dict[str, Any], case, derived: set[str]) -> None:
     """Derive and check wavemaker.absorption_x (see RULES); ``out`` is updated in place."""
+    from jaxmps import wavetheory
+
     if out["wavemaker.kind"] != "piston":
         raise SceneError(f"wavemaker.absorption: true needs wavemaker.kind = 'piston' (got "
                          f"{out['wavemaker.kind']!r}); set wavemaker.absorption = false")
     l0 = out["particles.spacing"]
     b = out["gauges.width"] * l0
     amp1 = 0.5 * case.stroke_piston
-    amp2 = abs(case.madsen_x2) if out["wave.order"] == 2 else 0.0
-    # The paddle's largest excursion: Paddle.max_travel (gain 1.5 and the correction's clip).
-    travel = 1.5 * amp1 + 2.25 * amp2 + amp1
+    amp2 = case.madsen_x2 if out["wave.order"] == 2 else 0.0
+    # Paddle.max_travel: the correction is clipped at amp1.
+    travel = wavetheory.max_paddle_travel(amp1, amp2, amp1)
     x_min = travel + b + l0
     if out["wavemaker.absorption_x"] == 0.0:
         out["wavemaker.absorption_x"] = round(travel + b + 2.0 * l0, 3)

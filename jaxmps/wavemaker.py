@@ -145,7 +145,7 @@ class Paddle:
         """Largest excursion (m) at gain 1.5 (room for calibration), plus the active
         absorption's largest correction."""
         extra = self.absorption.clip if self.absorption is not None else 0.0
-        return 1.5 * self.amp1 + 2.25 * abs(self.amp2) + extra
+        return wavetheory.max_paddle_travel(self.amp1, self.amp2, extra)
 
     def first_harmonic(self, t: Array, gain: Array) -> tuple[Array, Array]:
         """Ramped first-harmonic displacement (m) and velocity (m/s) at the still-water level."""

@@ -41,6 +41,7 @@ __all__ = [
     "flap_stroke",
     "free_second_harmonic_beat_length",
     "madsen_ok",
+    "max_paddle_travel",
     "piston_displacement",
     "piston_near_field",
     "piston_velocity",
@@ -362,6 +363,14 @@ def piston_velocity(t: ArrayLike, case: WaveCase, order: int = 2) -> np.ndarray:
 def flap_stroke(case: WaveCase) -> float:
     """Stroke (peak to peak) at the still-water level of a bed-hinged flap, m: H / (H/S)_flap."""
     return case.stroke_flap
+
+
+def max_paddle_travel(amp1: float, amp2: float = 0.0, correction: float = 0.0) -> float:
+    """Largest paddle excursion (m) from its mean face: first- and second-harmonic amplitudes
+    ``amp1``, ``amp2`` (m, at stroke gain 1) at gain 1.5 (room for calibration; the second
+    harmonic scales with the gain squared), plus ``correction`` (m), the active absorption's
+    largest displacement."""
+    return 1.5 * amp1 + 2.25 * abs(amp2) + correction
 
 
 def stokes2_elevation(x: ArrayLike, t: ArrayLike, case: WaveCase, order: int = 2) -> np.ndarray:
