@@ -26,6 +26,7 @@ Dirichlet particle definite. The right-hand side is normalised before each solve
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import jax.numpy as jnp
@@ -95,10 +96,11 @@ class CGInfo(NamedTuple):
     residual: Array
 
 
-def _pcg(matvec, b: Array, x0: Array, inv_diag: Array, tol: float, maxiter: int):
+def _pcg(matvec, b: Array, x0: Array, precond: Callable[[Array], Array], tol: float,
+         maxiter: int):
     """Preconditioned CG for a right-hand side of unit norm (or zero)."""
     r0 = b - matvec(x0)
-    z0 = inv_diag * r0
+    z0 = precond(r0)
     tol2 = tol * tol  # |b| = 1
 
     def cond(carry):
@@ -112,7 +114,7 @@ def _pcg(matvec, b: Array, x0: Array, inv_diag: Array, tol: float, maxiter: int)
         a = rz / jnp.where(pap != 0, pap, 1.0)
         x = x + a * p
         r = r - a * ap
-        z = inv_diag * r
+        z = precond(r)
         rz_new = jnp.vdot(r, z)
         beta = rz_new / jnp.where(rz != 0, rz, 1.0)
         p = z + beta * p
@@ -132,6 +134,7 @@ def cg_solve(
     maxiter: int = 500,
     adjoint_tol: float | None = None,
     symmetric: bool = False,
+    preconditioner: Callable[[Array], Array] | None = None,
 ) -> tuple[Array, CGInfo]:
     """Solve A x = b by Jacobi-preconditioned CG warm-started at ``x0`` (gradient stopped).
 
@@ -140,25 +143,32 @@ def cg_solve(
     (reverse mode) runs to ``adjoint_tol`` (default ``tol``) from a cold start. ``symmetric``
     runs it on the forward matvec instead of JAX's transpose of it (a scatter-add, the costly
     half of the adjoint on CPU); only for an operator that is symmetric, as A is when the
-    neighbour list is (a full list with no overflow).
+    neighbour list is (a full list with no overflow). ``preconditioner`` (r -> z, symmetric
+    positive definite; ``experiments/ppe_solvers.py`` tries a two-level one) replaces Jacobi in
+    both solves.
     """
     atol = tol if adjoint_tol is None else adjoint_tol
-    inv_diag = 1.0 / op.diag
+    if preconditioner is None:
+        inv_diag = lax.stop_gradient(1.0 / op.diag)
+
+        def precond(r):
+            return inv_diag * r
+    else:
+        precond = preconditioner
     x0 = lax.stop_gradient(x0)
 
     def solve(matvec, rhs):
         norm = jnp.sqrt(jnp.vdot(rhs, rhs))
         scale = jnp.where(norm > 0, norm, 1.0)
         guess = x0 / scale
-        x, k, res = _pcg(matvec, rhs / scale, guess, lax.stop_gradient(inv_diag), tol, maxiter)
+        x, k, res = _pcg(matvec, rhs / scale, guess, precond, tol, maxiter)
         return x * scale, (k, jnp.where(norm > 0, res, 0.0))
 
     def transpose_solve(matvec, rhs):
         # Adjoint solve: same symmetric operator, cold start (the cotangent is unrelated to x0).
         norm = jnp.sqrt(jnp.vdot(rhs, rhs))
         scale = jnp.where(norm > 0, norm, 1.0)
-        x, k, res = _pcg(matvec, rhs / scale, jnp.zeros_like(rhs),
-                         lax.stop_gradient(inv_diag), atol, maxiter)
+        x, k, res = _pcg(matvec, rhs / scale, jnp.zeros_like(rhs), precond, atol, maxiter)
         return x * scale, (k, res)
 
     x, (k, res) = lax.custom_linear_solve(op.matvec, b, solve, transpose_solve,

@@ -134,3 +134,26 @@ def test_gradient_through_solve_matches_dense(symmetric):
         eps = 1e-6
         fd = (float(loss(b, 1.0 + eps)) - float(loss(b, 1.0 - eps))) / (2 * eps)
         assert float(gs) == pytest.approx(fd, rel=1e-5)
+
+
+def test_custom_preconditioner_gives_the_same_solution():
+    """cg_solve's ``preconditioner`` hook: Jacobi passed explicitly reproduces the default
+    iterates exactly (same arithmetic), and a different SPD preconditioner (exact inverse of the
+    dense matrix: one iteration) reaches the same solution to the tolerance."""
+    with jax.enable_x64(True):
+        pos, idx, active, has_p = system()
+        op = build_op(pos, idx, active, has_p)
+        a = dense_matrix(pos, idx, active, has_p)
+        b = jnp.asarray(np.random.default_rng(3).normal(size=len(pos)))
+        x0 = jnp.zeros_like(b)
+        x_def, info_def = cg_solve(op, b, x0, tol=1e-12, maxiter=500)
+        inv_d = 1.0 / op.diag
+        x_jac, info_jac = cg_solve(op, b, x0, tol=1e-12, maxiter=500,
+                                   preconditioner=lambda r: inv_d * r)
+        assert int(info_jac.iterations) == int(info_def.iterations)
+        np.testing.assert_array_equal(np.asarray(x_jac), np.asarray(x_def))
+        a_inv = jnp.asarray(np.linalg.inv(a))
+        x_ex, info_ex = cg_solve(op, b, x0, tol=1e-12, maxiter=500,
+                                 preconditioner=lambda r: a_inv @ r)
+        assert int(info_ex.iterations) <= 2  # the exact inverse: one step, up to round-off
+        np.testing.assert_allclose(np.asarray(x_ex), np.asarray(x_def), rtol=1e-9, atol=1e-12)
