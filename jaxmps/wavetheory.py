@@ -45,6 +45,7 @@ __all__ = [
     "piston_displacement",
     "piston_near_field",
     "piston_velocity",
+    "standing_wave_velocity",
     "stokes2_elevation",
     "stokes2_velocity",
     "validity",
@@ -371,6 +372,24 @@ def max_paddle_travel(amp1: float, amp2: float = 0.0, correction: float = 0.0) -
     harmonic scales with the gain squared), plus ``correction`` (m), the active absorption's
     largest displacement."""
     return 1.5 * amp1 + 2.25 * abs(amp2) + correction
+
+
+def standing_wave_velocity(x: ArrayLike, z: ArrayLike, amplitude: float, k: float, depth: float,
+                           g: float = G_SEED) -> tuple[np.ndarray, np.ndarray]:
+    """Linear standing wave's velocity (u, w) in m/s at its zero crossing (eta = 0 everywhere).
+
+    eta(x, t) = a cos(k x) sin(omega t), omega^2 = g k tanh(k h); at t = 0:
+    u = -(a g k / omega) cosh(k (z + h)) / cosh(k h) sin(k x),
+    w = (a g k / omega) sinh(k (z + h)) / cosh(k h) cos(k x),
+    x (m) from the left wall (k = n pi / L for mode n of a tank of length L), z (m) from the
+    still water level (bed at z = -h). The field is a potential flow: divergence-free, w = 0 at
+    the bed, u = 0 at x = 0 and L, and w = d eta / dt at the surface.
+    """
+    omega = math.sqrt(g * k * math.tanh(k * depth))
+    amp = amplitude * g * k / omega / math.cosh(k * depth)
+    x = np.asarray(x, dtype=float)
+    zb = np.asarray(z, dtype=float) + depth
+    return -amp * np.cosh(k * zb) * np.sin(k * x), amp * np.sinh(k * zb) * np.cos(k * x)
 
 
 def stokes2_elevation(x: ArrayLike, t: ArrayLike, case: WaveCase, order: int = 2) -> np.ndarray:

@@ -213,3 +213,26 @@ def test_breaking_raises_with_criterion() -> None:
 def test_as_dict(case: wt.WaveCase) -> None:
     d = case.as_dict()
     assert d["k"] == case.k and d["madsen_x2"] == case.madsen_x2
+
+
+def test_standing_wave_velocity_is_the_linear_mode():
+    """The standing wave's initial velocity: divergence-free (central differences, 1e-6
+    relative to a omega k), no flow through the bed and the walls, and w = d eta/dt =
+    a omega cos(k x) at the still water level. Exact expressions: tolerances are round-off."""
+    a, h, length = 0.03, 0.64, 2.24
+    k = math.pi / length
+    omega = math.sqrt(wt.G_SEED * k * math.tanh(k * h))
+    x = np.linspace(0.05, length - 0.05, 9)[:, None]
+    z = np.linspace(-h + 0.05, -0.05, 7)[None, :]
+    e = 1e-5
+    du = (wt.standing_wave_velocity(x + e, z, a, k, h)[0]
+          - wt.standing_wave_velocity(x - e, z, a, k, h)[0]) / (2 * e)
+    dw = (wt.standing_wave_velocity(x, z + e, a, k, h)[1]
+          - wt.standing_wave_velocity(x, z - e, a, k, h)[1]) / (2 * e)
+    assert np.max(np.abs(du + dw)) < 1e-6 * a * omega * k
+    xs = np.linspace(0.0, length, 11)
+    assert np.allclose(wt.standing_wave_velocity(xs, -h, a, k, h)[1], 0.0, atol=1e-15)
+    assert np.allclose(wt.standing_wave_velocity(np.array([0.0, length]), -0.3, a, k, h)[0],
+                       0.0, atol=1e-12)
+    w_top = wt.standing_wave_velocity(xs, 0.0, a, k, h)[1]
+    assert np.allclose(w_top, a * omega * np.cos(k * xs), rtol=1e-12, atol=1e-15)

@@ -1,0 +1,257 @@
+"""Standing-wave decay: how fast the method damps a free linear wave, with no wavemaker, no
+absorber and no gauge-to-gauge scatter. Writes experiments/results/standing_wave*.json (+ .png).
+
+A closed tank of length L (default: half the flume wave's length, so mode 1 has the linear
+case's wavenumber, k = pi / L = 1.405 1/m at h = 0.64 m and T = 2 s) starts flat, with the
+hydrostatic pressure and the linear standing wave's velocity at its zero crossing
+(``jaxmps.wavetheory.standing_wave_velocity``)
+(z = 0 at the bed, x from the left wall's inner face):
+
+    u = -(a g k / omega) cosh(k z) / cosh(k h) sin(k x),
+    w =  (a g k / omega) sinh(k z) / cosh(k h) cos(k x),
+
+so that eta(x, t) = a cos(k x) sin(omega t) e^{-gamma t} in linear theory (gamma = 2 nu k^2 =
+4e-6 1/s for water, i.e. none). Column-mass gauges at a spread of x (away from the node at
+L / 2) are sampled every 0.02 s; the mode amplitude A(t) is their least-squares fit to
+A cos(k x); its first harmonic over each period, at the periodogram's peak frequency, gives an
+envelope, and the envelope's log-linear fit after the first period the temporal damping rate
+gamma (1/s); divided by the linear group velocity it is the equivalent spatial decay of a
+progressive wave, mu = gamma / c_g (1/m), to compare with ``experiments/linear_amplitude.py``'s
+flume fits. ``--settle S`` first runs S seconds of still water, so that the lattice's
+compression transient has decayed when the wave is set (the runs quoted in the README use 3 s).
+
+    python experiments/standing_wave.py [--set particles.spacing=0.032 ...] [--height 0.03]
+        [--settle 3] [--duration 20] [--mode 1] [--name standing_wave]
+    python experiments/standing_wave.py --refit experiments/results/standing_wave*.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine, save_figure, write_json  # noqa: E402
+
+from jaxmps import load_scene, wavetheory  # noqa: E402
+from jaxmps.gauges import column_mass  # noqa: E402
+from jaxmps.scene import parse_override  # noqa: E402
+from jaxmps.step import default_params, make_model  # noqa: E402
+
+# The flume's numerics (the linear_amplitude probes): l0 = 0.032 m, dt = 4 ms, c = 50 m/s,
+# delta = 0.005. Any of them can be changed with --set.
+BASE = {"tank.depth": 0.64, "tank.height": 0.9, "particles.spacing": 0.032,
+        "time.dt": 0.004, "physics.c": 50.0, "physics.delta": 0.005,
+        "probes.points": [], "output.frame_interval": 0.0}
+
+
+def envelope(t: np.ndarray, amp: np.ndarray, omega: float) -> tuple[np.ndarray, np.ndarray]:
+    """First-harmonic magnitude of ``amp`` (T,) over consecutive whole periods of 2 pi / omega:
+    (centre times, magnitudes), both (P,)."""
+    period = 2 * math.pi / omega
+    dt = t[1] - t[0]
+    per = int(round(period / dt))
+    centres, mags = [], []
+    for s in range(0, len(t) - per + 1, per):
+        tt, yy = t[s:s + per], amp[s:s + per]
+        c = 2.0 / per * np.sum(yy * np.exp(-1j * omega * tt))
+        centres.append(float(tt.mean()))
+        mags.append(float(abs(c)))
+    return np.asarray(centres), np.asarray(mags)
+
+
+def measured_omega(t: np.ndarray, amp: np.ndarray, omega0: float) -> float:
+    """Angular frequency (rad/s) of the periodogram peak of ``amp`` within 0.7-1.3 omega0
+    (step 1e-4 omega0); unlike zero crossings, particle-scale noise does not move it."""
+    grid = omega0 * np.linspace(0.7, 1.3, 6001)
+    power = np.abs(np.exp(-1j * grid[:, None] * t[None, :]) @ (amp - amp.mean())) ** 2
+    return float(grid[np.argmax(power)])
+
+
+def analyse(t: np.ndarray, amp: np.ndarray, omega: float, cg: float) -> dict:
+    """Figures of a mode amplitude record ``amp`` (T,) in units of a at times ``t`` (T,) s:
+    measured frequency, per-period envelope, and its log-linear decay fit after the first
+    period (gamma 1/s; mu = gamma / c_g 1/m, ``cg`` the linear group velocity m/s)."""
+    om = measured_omega(t, amp, omega)
+    tc, mag = envelope(t, amp, om)
+    keep = tc > 2 * math.pi / om  # the first period holds the start-up transient
+    slope, icpt = np.polyfit(tc[keep], np.log(mag[keep]), 1)
+    gamma = -float(slope)
+    return {
+        "omega_measured": om, "period_measured": 2 * math.pi / om,
+        "amplitude_start": float(math.exp(icpt)),
+        "gamma": gamma, "mu_equivalent": gamma / cg,
+        "loss_over_6m_equivalent": 1 - math.exp(-6 * gamma / cg),
+        "amplitude_ratio_end": float(mag[-1]),
+        "envelope": {"t": tc.tolist(), "amplitude": mag.tolist()},
+    }
+
+
+def plot(res: dict, name: str) -> None:
+    """results/NAME.png: the mode amplitude, its per-period envelope and the decay fit."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return
+    t = np.asarray(res["series"]["t"])
+    env = res["envelope"]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(t, res["series"]["mode_amplitude"], lw=0.8, label="mode amplitude A(t) / a")
+    ax.plot(env["t"], env["amplitude"], "o", ms=3, label="first harmonic per period")
+    ax.plot(t, res["amplitude_start"] * np.exp(-res["gamma"] * t), "--",
+            label=f"fit: gamma = {res['gamma']:.4f} 1/s (mu = {res['mu_equivalent']:.4f} 1/m)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("A / a")
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(f"standing wave, mode {res['mode']}, L = {res['tank_length']:.3f} m, "
+                 f"l0 = {res['l0']} m, dt = {res['dt']} s, H = {res['height']} m")
+    fig.tight_layout()
+    save_figure(fig, name)
+
+
+def summary(res: dict) -> str:
+    return (f"N={res['particles']}, {res['wall_time_s']:.0f} s, T {res['period_measured']:.4f} s "
+            f"(theory {res['period_theory']:.4f}), gamma {res['gamma']:.4f} 1/s, mu = gamma/c_g "
+            f"{res['mu_equivalent']:.4f} 1/m, start {res['amplitude_start']:.3f} a, end "
+            f"{res['amplitude_ratio_end']:.3f} a")
+
+
+def refit(path: Path) -> None:
+    """Recompute a result's figures from its stored series (after an analysis change)."""
+    res = json.loads(path.read_text())
+    t = np.asarray(res["series"]["t"])
+    res.update(analyse(t, np.asarray(res["series"]["mode_amplitude"]), res["omega_theory"],
+                       res["group_velocity"]))
+    res["refit_command"] = "python " + " ".join(sys.argv)
+    print(summary(res))
+    write_json(path.name, res)
+    plot(res, path.stem)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--height", type=float, default=0.03, help="wave height 2a (m)")
+    ap.add_argument("--period", type=float, default=2.0,
+                    help="sets L = mode x half the linear wavelength at this period (s)")
+    ap.add_argument("--mode", type=int, default=1, help="mode number: k = mode pi / L")
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--interval", type=float, default=0.02)
+    ap.add_argument("--settle", type=float, default=0.0,
+                    help="seconds of still water before the wave is set (s)")
+    ap.add_argument("--name", default="standing_wave")
+    ap.add_argument("--refit", type=Path, nargs="+", default=None,
+                    help="recompute the figures of these result JSONs from their series")
+    args = ap.parse_args()
+    if args.refit:
+        for path in args.refit:
+            refit(path)
+        return
+    over = dict(BASE)
+    over.update(dict(parse_override(s) for s in args.sets))
+    h = over["tank.depth"]
+    k_target = wavetheory.wavenumber(args.period, h)
+    over.setdefault("tank.length", round(args.mode * math.pi / k_target, 4))
+    over["time.duration"] = args.duration
+    scene = load_scene("hydrostatic", over)
+    model = make_model(scene)
+    g = scene["physics.g"]
+    length = model.particles.length  # a whole number of spacings
+    k = args.mode * math.pi / length
+    omega = math.sqrt(g * k * math.tanh(k * h))
+    cg = 0.5 * omega / k * (1 + 2 * k * h / math.sinh(2 * k * h))
+    a = 0.5 * args.height
+    params = default_params(scene)
+    state = model.initial_state(params)
+    fluid_np = model.fluid_np
+    nbrs = model.plan.allocate(state.position)
+    step = model.make_step()
+    settle_steps = int(round(args.settle / model.dt))
+    if settle_steps:
+        # Still water first: the lattice's compression transient decays before the wave starts.
+        def rest(c, _):
+            s, nb = c
+            s, nb, d = step(s, params, nb)
+            return (s, nb), d.max_speed
+
+        (state, nbrs), vmax = jax.jit(lambda c: jax.lax.scan(
+            rest, c, None, length=settle_steps))((state, nbrs))
+        settle_speed = float(np.asarray(vmax)[-settle_steps // 5:].max())
+    else:
+        settle_speed = None
+    vel = np.zeros((model.n, 2))
+    pos_f = np.asarray(state.position, np.float64)[fluid_np]
+    vel[fluid_np] = np.stack(wavetheory.standing_wave_velocity(
+        pos_f[:, 0], pos_f[:, 1] - h, a, k, h, g=g), axis=1)
+    state = state.replace(velocity=jnp.asarray(vel, model.dtype),
+                          step=jnp.zeros_like(state.step), time=jnp.zeros_like(state.time))
+    # Gauges every L / 24 (mode 1: 24 of them), kept where |cos k x| > 0.4 (off the nodes) and
+    # at least 4 l0 from the walls.
+    xg_np = (np.arange(24 * args.mode) + 0.5) * length / (24 * args.mode)
+    xg_np = xg_np[(np.abs(np.cos(k * xg_np)) > 0.4) & (xg_np > 4 * model.particles.l0)
+                  & (xg_np < length - 4 * model.particles.l0)]
+    xg = jnp.asarray(xg_np, model.dtype)
+    fluid = jnp.asarray(fluid_np)
+    l0 = model.particles.l0
+    width = scene["gauges.width"] * l0
+    every = max(1, int(round(args.interval / model.dt)))
+    n_samples = int(round(args.duration / (every * model.dt)))
+
+    def inner(c, _):
+        s, nb = c
+        s, nb, d = step(s, params, nb)
+        return (s, nb), (d.cg_iterations, d.n_bad)
+
+    def outer(c, _):
+        c, (its, bad) = jax.lax.scan(inner, c, None, length=every)
+        s, nb = c
+        return c, (column_mass(s.position, fluid, xg, l0, width), jnp.sum(its),
+                   jnp.max(bad), nb.did_buffer_overflow)
+
+    reading0 = np.asarray(column_mass(state.position, fluid, xg, l0, width))
+    t0 = time.perf_counter()
+    (state, nbrs), (readings, its, bad, overflow) = jax.jit(
+        lambda c: jax.lax.scan(outer, c, None, length=n_samples))((state, nbrs))
+    jax.block_until_ready(readings)
+    wall = time.perf_counter() - t0
+    if bool(np.any(np.asarray(overflow))):
+        raise SystemExit("neighbour list overflowed: rerun with a larger "
+                         "solver.capacity_multiplier")
+    if int(np.max(np.asarray(bad))) > 0:
+        raise SystemExit("particles left the domain or went non-finite")
+    eta = np.asarray(readings, np.float64) - reading0[None, :]
+    t = (np.arange(n_samples) + 1) * every * model.dt
+    basis = np.cos(k * xg_np)
+    amp = eta @ basis / (basis @ basis)  # (T,) least-squares mode amplitude, m
+    resid = eta - amp[:, None] * basis[None, :]
+    res = {
+        "scene": "hydrostatic", "overrides": dict(over),
+        "particles": model.n, "fluid": int(fluid_np.sum()), "l0": l0,
+        "dt": model.dt, "steps": n_samples * every, "wall_time_s": wall,
+        "cg_iterations_mean": float(np.sum(np.asarray(its)) / (n_samples * every)),
+        "settle_s": args.settle, "settle_max_speed_last_fifth": settle_speed,
+        "tank_length": length, "mode": args.mode, "k": k, "height": args.height,
+        "omega_theory": omega, "period_theory": 2 * math.pi / omega, "group_velocity": cg,
+        **analyse(t, amp / a, omega, cg),
+        "mode_residual_rms": float(np.sqrt(np.mean(resid[t > 2.0] ** 2))),
+        "gauges_x": xg_np.tolist(),
+        "series": {"t": t.round(4).tolist(), "mode_amplitude": (amp / a).round(5).tolist()},
+        "machine": machine(), "command": "python " + " ".join(sys.argv),
+    }
+    print(summary(res))
+    write_json(f"{args.name}.json", res)
+    plot(res, args.name)
+
+
+if __name__ == "__main__":
+    main()
