@@ -182,10 +182,13 @@ def main() -> None:
         def rest(c, _):
             s, nb = c
             s, nb, d = step(s, params, nb)
-            return (s, nb), d.max_speed
+            return (s, nb), (d.max_speed, d.n_bad)
 
-        (state, nbrs), vmax = jax.jit(lambda c: jax.lax.scan(
+        (state, nbrs), (vmax, bad) = jax.jit(lambda c: jax.lax.scan(
             rest, c, None, length=settle_steps))((state, nbrs))
+        if bool(nbrs.did_buffer_overflow) or int(np.max(np.asarray(bad))) > 0:
+            raise SystemExit("the still water did not settle: neighbour list overflow or "
+                             "particles leaving the domain during --settle")
         settle_speed = float(np.asarray(vmax)[-settle_steps // 5:].max())
     else:
         settle_speed = None
