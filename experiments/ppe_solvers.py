@@ -134,7 +134,7 @@ def capture_systems(scene, seconds: float, count: int):
     step_mod.cg_solve, step_mod.ops.pair_geometry = spy, spy_geom
     try:
         for _ in range(count):
-            state, nbrs, _ = model.make_step()(state, params, nbrs)
+            state, nbrs, _ = step(state, params, nbrs)  # looks the spies up at call time
     finally:
         step_mod.cg_solve, step_mod.ops.pair_geometry = real, real_geom
     return model, state, systems

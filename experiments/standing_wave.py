@@ -169,7 +169,10 @@ def main() -> None:
     length = model.particles.length  # a whole number of spacings
     k = args.mode * math.pi / length
     omega = math.sqrt(g * k * math.tanh(k * h))
-    cg = 0.5 * omega / k * (1 + 2 * k * h / math.sinh(2 * k * h))
+    cg = wavetheory.describe(args.height, 2 * math.pi / omega, h, g=g).cg
+    if args.duration < 3.2 * 2 * math.pi / omega:
+        raise SystemExit(f"--duration: {args.duration} s is too short; the decay fit needs at "
+                         f"least 3.2 periods (>= {3.2 * 2 * math.pi / omega:.2f} s)")
     a = 0.5 * args.height
     params = default_params(scene)
     state = model.initial_state(params)
