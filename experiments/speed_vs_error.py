@@ -75,6 +75,11 @@ RUNS: dict[str, dict] = {
     # front, or does 0.04 m do as well in less time?
     "l0_0.040_dt4ms_c50_skinauto": {"particles.spacing": 0.04, "time.dt": 0.004,
                                     "physics.c": 50.0, "solver.skin": 0.0},
+    # The time-to-solution run again with a no-op change (CG tolerance 1.01e-5 for 1e-5: the
+    # trajectory diverges by round-off): is its margin under 10 mm more than one run's luck?
+    "l0_0.025_dt4ms_c50_skinauto_repeat": {"particles.spacing": 0.025, "time.dt": 0.004,
+                                           "physics.c": 50.0, "solver.skin": 0.0,
+                                           "solver.cg_tol": 1.01e-5},
 }
 # Solver and physics choices, each one change against l0_0.040_dt4ms (the cheapest run). The
 # artificial-viscosity rows were added after the first rows showed the coarse runs losing 12-16 %
