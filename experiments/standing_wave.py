@@ -19,6 +19,11 @@ gamma (1/s); divided by the linear group velocity it is the equivalent spatial d
 progressive wave, mu = gamma / c_g (1/m), to compare with ``experiments/linear_amplitude.py``'s
 flume fits. ``--settle S`` first runs S seconds of still water, so that the lattice's
 compression transient has decayed when the wave is set (the runs quoted in the README use 3 s).
+Every sample also records the fluid's kinetic and potential energy (J/m, relative to the settled
+still water, in units of the wave energy set at t = 0) and the least-squares amplitude of the
+mode's velocity shape in the particle velocities, so the kinetic energy outside the mode (the
+background flow and particle noise) can be followed; a run with ``--height 1e-4`` measures the
+still water's own.
 
     python experiments/standing_wave.py [--set particles.spacing=0.032 ...] [--height 0.03]
         [--settle 3] [--duration 20] [--mode 1] [--name standing_wave]
@@ -159,6 +164,8 @@ def main() -> None:
         return
     over = dict(BASE)
     over.update(dict(parse_override(s) for s in args.sets))
+    if over.get("solver.dtype") == "float64":
+        jax.config.update("jax_enable_x64", True)
     h = over["tank.depth"]
     k_target = wavetheory.wavenumber(args.period, h)
     over.setdefault("tank.length", round(args.mode * math.pi / k_target, 4))
@@ -218,15 +225,32 @@ def main() -> None:
         s, nb, d = step(s, params, nb)
         return (s, nb), (d.cg_iterations, d.n_bad)
 
+    rho = scene["physics.rho"]
+    amp_u = g * k / omega / math.cosh(k * h)  # velocity scale of a unit-amplitude mode, 1/s
+
+    def energies(s):
+        """Fluid kinetic and potential energy (J/m, z = 0 at the bed) and the least-squares
+        amplitude (m) of the mode's velocity shape in the particles' velocities."""
+        u, r = s.velocity, s.position
+        m = rho * l0 * l0
+        ke = 0.5 * m * jnp.sum(jnp.where(fluid[:, None], u * u, 0.0))
+        pe = m * g * jnp.sum(jnp.where(fluid, r[:, 1], 0.0))
+        phi = amp_u * jnp.stack([-jnp.cosh(k * r[:, 1]) * jnp.sin(k * r[:, 0]),
+                                 jnp.sinh(k * r[:, 1]) * jnp.cos(k * r[:, 0])], axis=1)
+        phi = jnp.where(fluid[:, None], phi, 0.0)
+        b = jnp.sum(u * phi) / jnp.sum(phi * phi)
+        return jnp.stack([ke, pe, b])
+
     def outer(c, _):
         c, (its, bad) = jax.lax.scan(inner, c, None, length=every)
         s, nb = c
-        return c, (column_mass(s.position, fluid, xg, l0, width), jnp.sum(its),
+        return c, (column_mass(s.position, fluid, xg, l0, width), energies(s), jnp.sum(its),
                    jnp.max(bad), nb.did_buffer_overflow)
 
     reading0 = np.asarray(column_mass(state.position, fluid, xg, l0, width))
+    energy0 = np.asarray(energies(state), np.float64)
     t0 = time.perf_counter()
-    (state, nbrs), (readings, its, bad, overflow) = jax.jit(
+    (state, nbrs), (readings, energy, its, bad, overflow) = jax.jit(
         lambda c: jax.lax.scan(outer, c, None, length=n_samples))((state, nbrs))
     jax.block_until_ready(readings)
     wall = time.perf_counter() - t0
@@ -240,6 +264,20 @@ def main() -> None:
     basis = np.cos(k * xg_np)
     amp = eta @ basis / (basis @ basis)  # (T,) least-squares mode amplitude, m
     resid = eta - amp[:, None] * basis[None, :]
+    energy = np.asarray(energy, np.float64)
+    # Energy relative to the settled still water's potential energy, in units of the wave
+    # energy set at t = 0 (all kinetic at the zero crossing). A still-water control run
+    # (--height 1e-4) measures how much the potential energy itself drifts as the lattice settles.
+    ke0, pe_rest = energy0[0], energy0[1]
+    e_rel = (energy[:, 0] + energy[:, 1] - pe_rest) / ke0
+    ke_mode = 0.5 * energy[:, 2] ** 2 / energy0[2] ** 2 * ke0  # mode-shape part of the KE, J/m
+    energy_fig = {
+        "wave_energy_set_J_per_m": float(ke0),
+        "wave_energy_theory_J_per_m": 0.25 * rho * g * a * a * length,
+        "energy_remaining_end": float(np.mean(e_rel[t > t[-1] - 2 * math.pi / omega])),
+        "kinetic_fraction_outside_mode_mean": float(np.mean(
+            (energy[:, 0] - ke_mode)[t > 2.0] / ke0)),
+    }
     res = {
         "scene": "hydrostatic", "overrides": dict(over),
         "particles": model.n, "fluid": int(fluid_np.sum()), "l0": l0,
@@ -250,8 +288,13 @@ def main() -> None:
         "omega_theory": omega, "period_theory": 2 * math.pi / omega, "group_velocity": cg,
         **analyse(t, amp / a, omega, cg),
         "mode_residual_rms": float(np.sqrt(np.mean(resid[t > 2.0] ** 2))),
+        **energy_fig,
         "gauges_x": xg_np.tolist(),
-        "series": {"t": t.round(4).tolist(), "mode_amplitude": (amp / a).round(5).tolist()},
+        "series": {"t": t.round(4).tolist(), "mode_amplitude": (amp / a).round(5).tolist(),
+                   "energy_over_wave_energy": e_rel.round(5).tolist(),
+                   "velocity_mode_amplitude": (energy[:, 2] / a).round(5).tolist(),
+                   "kinetic_outside_mode_over_wave_energy": ((energy[:, 0] - ke_mode)
+                                                             / ke0).round(5).tolist()},
         "machine": machine(), "command": "python " + " ".join(sys.argv),
     }
     print(summary(res))

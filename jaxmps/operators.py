@@ -28,6 +28,7 @@ __all__ = [
     "corrective_matrix",
     "gradient",
     "neighbourhood_min",
+    "piezometric_min",
     "artificial_viscosity",
     "velocity_gradient",
 ]
@@ -93,6 +94,14 @@ def neighbourhood_min(p: Array, idx: Array, w: Array) -> Array:
     pj = gather(p, idx, fill=jnp.inf)
     pj = jnp.where(w > 0, pj, jnp.inf)
     return jnp.minimum(p, jnp.min(pj, axis=1))
+
+
+def piezometric_min(p: Array, z: Array, rho_g: float, idx: Array, w: Array) -> Array:
+    """Reference pressure P_i - (P'_i - P'^_i) (Pa), shape (N,), with P' = P + rho g z the
+    piezometric pressure and P'^ its :func:`neighbourhood_min`: the seed's repulsive offset
+    P_i - P^_i without the hydrostatic part (rho g re at rest). ``z`` (N,) m, any origin."""
+    p_pz = p + rho_g * z
+    return p - (p_pz - neighbourhood_min(p_pz, idx, w))
 
 
 def gradient(

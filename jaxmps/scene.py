@@ -113,8 +113,9 @@ SCHEMA: dict[str, Key] = {
            "auxiliary surface test: neighbour count < count_ratio N0 (0 disables)", 0.0, 1.0),
         _k("physics.clamp_negative", bool, True, "-", "clamp negative PPE pressures to zero"),
         _k("physics.gradient_reference", str, "min", "-",
-           "reference pressure of the gradient: 'min' (the seed's P^) or 'self' (P_i)",
-           choices=("min", "self")),
+           "reference pressure of the gradient: 'min' (the seed's P^), 'self' (P_i) or "
+           "'min_piezometric' (P_i less the neighbourhood's drop in P + rho g z)",
+           choices=("min", "self", "min_piezometric")),
         _k("physics.gradient_correction", bool, True, "-", "use the corrective matrix C_i"),
         _k("physics.det_min", float, 0.2, "-",
            "fall back to the uncorrected gradient where det(C_i) < det_min / d^2", 0.0, 1.0),

@@ -194,7 +194,7 @@ class Model:
         clamp = sc["physics.clamp_negative"]
         correct, det_min = sc["physics.gradient_correction"], sc["physics.det_min"]
         av_only = sc["physics.av_approaching_only"]
-        grad_min = sc["physics.gradient_reference"] == "min"
+        grad_ref = sc["physics.gradient_reference"]
         src_lap = sc["physics.source_radius"] == "re_lap"
         re_src = self.re_source
         n0_src = self.n0_lap if src_lap else self.n0_n
@@ -288,7 +288,12 @@ class Model:
 
             # 6. gradient and correction
             w_g = jnp.where(has_p_j, w_n, 0.0)
-            p_hat = ops.neighbourhood_min(p, idx, w_g) if grad_min else p
+            if grad_ref == "min":
+                p_hat = ops.neighbourhood_min(p, idx, w_g)
+            elif grad_ref == "min_piezometric":
+                p_hat = ops.piezometric_min(p, r_star[:, 1], rho * g, idx, w_g)
+            else:
+                p_hat = p
             grad = ops.gradient(p, p_hat, idx, geom_s, w_g, n0_n, correct, det_min)
             u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
             r_new = jnp.where(fluid[:, None], r_star + dt * (u_new - u_star), r_star)

@@ -124,3 +124,24 @@ def test_grad_through_operators_is_finite_with_coincident_particles():
         g = jax.grad(losses)(jnp.asarray(pos))
         assert np.isfinite(np.asarray(g)).all()
         assert np.isfinite(float(losses(jnp.asarray(pos))))
+
+
+def test_piezometric_reference_removes_only_the_hydrostatic_offset(setup):
+    """On hydrostatic pressure the piezometric pressure is uniform, so the reference is P_i
+    itself and the gradient exact (rho g); on hydrostatics plus a dynamic tilt it is the seed's
+    neighbourhood minimum of the tilt alone."""
+    with jax.enable_x64(True):
+        pos, idx, geom, x, z, interior = setup
+        w = ops.weight(geom, RE_N)
+        n0 = lattice_constants(2.1).n0
+        rho_g = 1000.0 * 9.807
+        p_h = jnp.asarray(rho_g * (0.2 - z))
+        ref = np.asarray(ops.piezometric_min(p_h, jnp.asarray(z), rho_g, idx, w))
+        assert np.allclose(ref, np.asarray(p_h), rtol=0, atol=1e-9)
+        g = np.asarray(ops.gradient(p_h, jnp.asarray(ref), idx, geom, w, n0, det_min=0.0))
+        assert np.allclose(g, [0.0, -rho_g], rtol=1e-9, atol=1e-6)
+        tilt = 50.0 * x
+        ref2 = np.asarray(ops.piezometric_min(p_h + tilt, jnp.asarray(z), rho_g, idx, w))
+        expected = np.asarray(p_h + tilt) - (tilt - np.asarray(
+            ops.neighbourhood_min(jnp.asarray(tilt), idx, w)))
+        assert np.allclose(ref2, expected, rtol=0, atol=1e-9)
