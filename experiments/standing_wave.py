@@ -154,6 +154,9 @@ def main() -> None:
     ap.add_argument("--interval", type=float, default=0.02)
     ap.add_argument("--settle", type=float, default=0.0,
                     help="seconds of still water before the wave is set (s)")
+    ap.add_argument("--settle-delta", type=float, default=None,
+                    help="artificial-viscosity delta during --settle only (default: the "
+                         "scene's, as for the wave)")
     ap.add_argument("--name", default="standing_wave")
     ap.add_argument("--refit", type=Path, nargs="+", default=None,
                     help="recompute the figures of these result JSONs from their series")
@@ -187,11 +190,13 @@ def main() -> None:
     nbrs = model.plan.allocate(state.position)
     step = model.make_step()
     settle_steps = int(round(args.settle / model.dt))
+    settle_params = params if args.settle_delta is None else params.replace(
+        delta=jnp.asarray(args.settle_delta, params.delta.dtype))
     if settle_steps:
         # Still water first: the lattice's compression transient decays before the wave starts.
         def rest(c, _):
             s, nb = c
-            s, nb, d = step(s, params, nb)
+            s, nb, d = step(s, settle_params, nb)
             return (s, nb), (d.max_speed, d.n_bad)
 
         (state, nbrs), (vmax, bad) = jax.jit(lambda c: jax.lax.scan(
@@ -202,6 +207,9 @@ def main() -> None:
         settle_speed = float(np.asarray(vmax)[-settle_steps // 5:].max())
     else:
         settle_speed = None
+    u_settled = np.asarray(state.velocity, np.float64)[fluid_np]
+    settled_ke = 0.5 * scene["physics.rho"] * model.particles.l0 ** 2 * float(
+        np.sum(u_settled ** 2))  # J/m; replaced by the mode's velocity below
     vel = np.zeros((model.n, 2))
     pos_f = np.asarray(state.position, np.float64)[fluid_np]
     vel[fluid_np] = np.stack(wavetheory.standing_wave_velocity(
@@ -283,7 +291,9 @@ def main() -> None:
         "particles": model.n, "fluid": int(fluid_np.sum()), "l0": l0,
         "dt": model.dt, "steps": n_samples * every, "wall_time_s": wall,
         "cg_iterations_mean": float(np.sum(np.asarray(its)) / (n_samples * every)),
-        "settle_s": args.settle, "settle_max_speed_last_fifth": settle_speed,
+        "settle_s": args.settle, "settle_delta": args.settle_delta,
+        "settle_max_speed_last_fifth": settle_speed,
+        "settled_kinetic_energy_J_per_m": settled_ke,
         "tank_length": length, "mode": args.mode, "k": k, "height": args.height,
         "omega_theory": omega, "period_theory": 2 * math.pi / omega, "group_velocity": cg,
         **analyse(t, amp / a, omega, cg),

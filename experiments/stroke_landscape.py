@@ -4,12 +4,12 @@ stroke_gain, forward runs only, on a fine grid of gains around the fitted value.
 ``experiments/calibrate_stroke.py`` fits the first-harmonic height 2 |a1| at one gauge of
 ``small_flume`` (float64, 7.2 s) and found it rough: 6 % between gains 0.3 % apart. This
 script measures that roughness directly, in one jitted, vmapped batch of forward runs
-(``jaxmps.batch.batch_rollout``), for every gauge of the scene and for the mean over the
-gauges, for the mean over the gauges and for the incident height of a three-gauge
-separation (``jaxmps.metrics.reflection_three_gauge`` on the first three), so that an
-estimator can be chosen by its noise: for each estimator the JSON gives the
-heights, the relative residual about a straight-line fit in the gain (the noise a calibration
-step sees) and the slope d log H / d log g (1 for a height proportional to the stroke).
+(``jaxmps.batch.batch_rollout``), for every gauge of the scene, for the mean over the gauges
+and for the incident height of a three-gauge separation
+(``jaxmps.metrics.reflection_three_gauge`` on the first three), so that an estimator can be
+chosen by its noise: for each estimator the JSON gives the heights, the relative residual about
+a straight-line fit of log H in log g (the noise a calibration step sees) and the slope
+d log H / d log g (1 for a height proportional to the stroke).
 Writes experiments/results/NAME.json.
 
     python experiments/stroke_landscape.py [--set key=value ...] [--gains 1.25 1.26 ...]
