@@ -207,9 +207,27 @@ def main() -> None:
         settle_speed = float(np.asarray(vmax)[-settle_steps // 5:].max())
     else:
         settle_speed = None
-    u_settled = np.asarray(state.velocity, np.float64)[fluid_np]
-    settled_ke = 0.5 * scene["physics.rho"] * model.particles.l0 ** 2 * float(
-        np.sum(u_settled ** 2))  # J/m; replaced by the mode's velocity below
+    fluid = jnp.asarray(fluid_np)
+    l0 = model.particles.l0
+    rho = scene["physics.rho"]
+    amp_u = g * k / omega / math.cosh(k * h)  # velocity scale of a unit-amplitude mode, 1/s
+
+    def energies(s):
+        """Fluid kinetic and potential energy (J/m, z = 0 at the bed) and the least-squares
+        amplitude (m) of the mode's velocity shape in the particles' velocities."""
+        u, r = s.velocity, s.position
+        m = rho * l0 * l0
+        ke = 0.5 * m * jnp.sum(jnp.where(fluid[:, None], u * u, 0.0))
+        pe = m * g * jnp.sum(jnp.where(fluid, r[:, 1], 0.0))
+        # wavetheory.standing_wave_velocity at unit amplitude (z from the bed here), in jnp:
+        # it is evaluated at the moving particles inside the scan.
+        phi = amp_u * jnp.stack([-jnp.cosh(k * r[:, 1]) * jnp.sin(k * r[:, 0]),
+                                 jnp.sinh(k * r[:, 1]) * jnp.cos(k * r[:, 0])], axis=1)
+        phi = jnp.where(fluid[:, None], phi, 0.0)
+        b = jnp.sum(u * phi) / jnp.sum(phi * phi)
+        return jnp.stack([ke, pe, b])
+
+    settled_ke = float(energies(state)[0])  # J/m; replaced by the mode's velocity below
     vel = np.zeros((model.n, 2))
     pos_f = np.asarray(state.position, np.float64)[fluid_np]
     vel[fluid_np] = np.stack(wavetheory.standing_wave_velocity(
@@ -222,8 +240,6 @@ def main() -> None:
     xg_np = xg_np[(np.abs(np.cos(k * xg_np)) > 0.4) & (xg_np > 4 * model.particles.l0)
                   & (xg_np < length - 4 * model.particles.l0)]
     xg = jnp.asarray(xg_np, model.dtype)
-    fluid = jnp.asarray(fluid_np)
-    l0 = model.particles.l0
     width = scene["gauges.width"] * l0
     every = max(1, int(round(args.interval / model.dt)))
     n_samples = int(round(args.duration / (every * model.dt)))
@@ -232,22 +248,6 @@ def main() -> None:
         s, nb = c
         s, nb, d = step(s, params, nb)
         return (s, nb), (d.cg_iterations, d.n_bad)
-
-    rho = scene["physics.rho"]
-    amp_u = g * k / omega / math.cosh(k * h)  # velocity scale of a unit-amplitude mode, 1/s
-
-    def energies(s):
-        """Fluid kinetic and potential energy (J/m, z = 0 at the bed) and the least-squares
-        amplitude (m) of the mode's velocity shape in the particles' velocities."""
-        u, r = s.velocity, s.position
-        m = rho * l0 * l0
-        ke = 0.5 * m * jnp.sum(jnp.where(fluid[:, None], u * u, 0.0))
-        pe = m * g * jnp.sum(jnp.where(fluid, r[:, 1], 0.0))
-        phi = amp_u * jnp.stack([-jnp.cosh(k * r[:, 1]) * jnp.sin(k * r[:, 0]),
-                                 jnp.sinh(k * r[:, 1]) * jnp.cos(k * r[:, 0])], axis=1)
-        phi = jnp.where(fluid[:, None], phi, 0.0)
-        b = jnp.sum(u * phi) / jnp.sum(phi * phi)
-        return jnp.stack([ke, pe, b])
 
     def outer(c, _):
         c, (its, bad) = jax.lax.scan(inner, c, None, length=every)
