@@ -10,7 +10,16 @@ included, counts as an iteration. Writes experiments/results/calibrate_stroke.js
 iteration history (loss, stroke_gain, height, gradient, accepted, wall time) and
 calibrate_stroke.png.
 
+``--members K`` fits the mean height of an ensemble of K vmapped runs at gains spread over
++-``--spread`` (relative, in log) about the fitted gain, because one run's height on this coarse
+scene is a draw with a scatter of about 3 % (``experiments/stroke_landscape.py``). The check
+then adds an independent ensemble at the fitted gain: K - 1 members at the midpoints of the
+fit's grid, so none of them is a member the fit saw; its mean and standard error say whether
+the typical wave at the fitted gain meets the target. ``--height incident`` fits the incident
+height separated by the ``--array`` gauges (Mansard & Funke), added to the scene's gauges.
+
     python experiments/calibrate_stroke.py [--set key=value ...] [--gauge 0.6]
+        [--members 8 --spread 0.01] [--height incident --array 0.45 0.6 0.75] [--name NAME]
 """
 
 from __future__ import annotations
@@ -27,12 +36,15 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, machine, write_json  # noqa: E402
 
-from jaxmps import load_scene, metrics  # noqa: E402
+from jaxmps import load_scene, metrics, wavetheory  # noqa: E402
 from jaxmps.analysis import window  # noqa: E402
+from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
 from jaxmps.calibrate import (  # noqa: E402
     calibrate_stroke,
     harmonic_height,
     height_window,
+    incident_height,
+    member_factors,
     wave_height,
 )
 from jaxmps.scene import parse_override  # noqa: E402
@@ -46,27 +58,40 @@ def main() -> None:
     ap.add_argument("--start-gain", type=float, default=0.8)
     ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--tol", type=float, default=0.005)
-    ap.add_argument("--height", default="harmonic", choices=["harmonic", "max_min"])
+    ap.add_argument("--height", default="harmonic", choices=["harmonic", "max_min", "incident"])
+    ap.add_argument("--array", type=float, nargs="+", default=[0.45, 0.6, 0.75],
+                    help="gauges of the incident separation (m), with --height incident")
+    ap.add_argument("--members", type=int, default=1)
+    ap.add_argument("--spread", type=float, default=0.01)
+    ap.add_argument("--capacity", type=int, default=None)
     ap.add_argument("--truncate", type=float, default=1.0,
                     help="truncated back-propagation horizon (s); 0 for the exact gradient")
+    ap.add_argument("--name", default="calibrate_stroke")
     args = ap.parse_args()
-    scene = load_scene("small_flume", dict(parse_override(s) for s in args.sets))
+    over = dict(parse_override(s) for s in args.sets)
+    if args.height == "incident":
+        base = load_scene("small_flume", over)
+        over["gauges.x"] = sorted(set(base["gauges.x"]) | set(args.array) | {args.gauge})
+    scene = load_scene("small_flume", over)
     if scene["solver.dtype"] == "float64":
         jax.config.update("jax_enable_x64", True)
     target = scene["wave.height"]
+    fit_gauge = args.array if args.height == "incident" else args.gauge
 
     def show(row):
         a = row["aux"]
         print(f"it {row['iteration']:2d} gain {row['params']['stroke_gain']:.5f} "
-              f"H {a['height']:.5f} ({100 * a['height_error']:+.2f} %) loss {row['loss']:.3e} "
+              f"H {a['height']:.5f} ({100 * a['height_error']:+.2f} % "
+              f"+- {100 * a['height_se']:.2f}) loss {row['loss']:.3e} "
               f"dL/dg {row['grad']['stroke_gain']:+.3e} "
               f"{'accepted' if row['accepted'] else 'rejected'} {row['wall_s']:.0f} s",
               flush=True)
 
     t0 = time.perf_counter()
-    res = calibrate_stroke(scene, args.gauge, target, start_gain=args.start_gain,
+    res = calibrate_stroke(scene, fit_gauge, target, start_gain=args.start_gain,
                            iterations=args.iterations, tol=args.tol, progress=show,
-                           truncate=args.truncate or None, height=args.height)
+                           truncate=args.truncate or None, height=args.height,
+                           members=args.members, spread=args.spread, capacity=args.capacity)
     wall = time.perf_counter() - t0
     g = list(scene["gauges.x"]).index(args.gauge)
 
@@ -91,9 +116,14 @@ def main() -> None:
                          "height_max_min_error": (mm - target) / target,
                          "height_harmonic": h1, "height_harmonic_error": (h1 - target) / target,
                          "window": [w0, w1]}
+    if args.members > 1:
+        checks["ensemble"] = ensemble_check(scene, args, res, target, g)
     last = [r for r in res.history if r["accepted"]][-1]  # the fitted point
     out = {
-        "scene": "small_flume", "overrides": args.sets, "gauge_x": args.gauge,
+        "scene": "small_flume", "overrides": args.sets, "gauges_x": list(scene["gauges.x"]),
+        "gauge_x": args.gauge,
+        "members": args.members, "spread": args.spread,
+        "array": args.array if args.height == "incident" else None,
         "target_height": target, "start_gain": args.start_gain, "tol": args.tol,
         "truncate_s": args.truncate or None, "dtype": scene["solver.dtype"],
         "height_estimator": args.height, "duration_s": scene["time.duration"],
@@ -107,8 +137,45 @@ def main() -> None:
         "wall_time_s": wall, "machine": machine(),
         "command": "python " + " ".join(sys.argv),
     }
-    write_json("calibrate_stroke.json", out)
-    plot(out, RESULTS / "calibrate_stroke.png")
+    write_json(f"{args.name}.json", out)
+    plot(out, RESULTS / f"{args.name}.png")
+
+
+def ensemble_check(scene, args, res, target: float, g: int) -> dict:
+    """An ensemble at the fitted gain that the fit never saw: the midpoints of its grid."""
+    grid = np.log(member_factors(args.members, args.spread))
+    factors = np.exp(0.5 * (grid[1:] + grid[:-1]))
+    gain = float(res.params.stroke_gain)
+    p = batch_params(res.params, stroke_gain=gain * factors)
+    eta = np.asarray(batch_rollout(scene, p, capacity=res.capacity))  # (B, T, G)
+    x = scene["gauges.x"][g]
+    first, per, periods = height_window(scene, x)
+    h1 = np.asarray([float(harmonic_height(jnp.asarray(e[:, g]), first, per, periods))
+                     for e in eta])
+    hm = np.asarray([float(wave_height(jnp.asarray(e[:, g]), first, per, periods))
+                     for e in eta])
+    out = {"stroke_gains": (gain * factors).tolist(), "gauge_x": x,
+           "height_harmonic": h1.tolist(), "height_max_min": hm.tolist()}
+    est = {"harmonic": h1, "max_min": hm}
+    if args.height == "incident":
+        xs = list(scene["gauges.x"])
+        idx = [xs.index(v) for v in args.array]
+        win = height_window(scene, max(args.array))
+        k = wavetheory.wavenumber(scene["wave.period"], scene["flume.depth"],
+                                  g=scene["physics.g"])
+        hi = np.asarray([float(incident_height(jnp.asarray(e[:, idx]), args.array, k, *win))
+                         for e in eta])
+        out["height_incident"] = hi.tolist()
+        est["incident"] = hi
+    for name, h in est.items():
+        mean, sd = float(np.mean(h)), float(np.std(h, ddof=1))
+        out[f"{name}_mean_error"] = mean / target - 1
+        out[f"{name}_se"] = sd / np.sqrt(h.size) / mean
+        out[f"{name}_sd"] = sd / mean
+        print(f"check ensemble ({h.size} members), {name}: {100 * (mean / target - 1):+.2f} % "
+              f"+- {100 * out[f'{name}_se']:.2f} % (se; members' sd {100 * sd / mean:.1f} %)",
+              flush=True)
+    return out
 
 
 def plot(out: dict, path: Path) -> None:

@@ -45,6 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
+from jaxmps import wavetheory
 from jaxmps.rollout import is_overflow_error, make_rollout
 from jaxmps.scene import Scene
 from jaxmps.state import Params
@@ -57,6 +58,8 @@ __all__ = [
     "calibrate_stroke",
     "harmonic_height",
     "height_window",
+    "incident_height",
+    "member_factors",
     "wave_height",
 ]
 
@@ -136,6 +139,46 @@ def harmonic_height(eta: Array, first: int, per: int, periods: int) -> Array:
     a = 2.0 / n * jnp.sum(seg * jnp.cos(theta))
     b = 2.0 / n * jnp.sum(seg * jnp.sin(theta))
     return 2.0 * jnp.sqrt(a * a + b * b)
+
+
+def incident_height(eta: Array, xs: Sequence[float], k: float, first: int, per: int,
+                    periods: int) -> Array:
+    """Incident first-harmonic height 2 |A| (m) from three or more gauges.
+
+    ``eta`` (T, G) holds the gauge series at ``xs`` (G,) m from the paddle's mean face (x away
+    from the paddle); ``k`` is the fundamental's wavenumber (1/m). Each gauge's complex
+    amplitude Z_j at the fundamental is taken over ``periods`` whole periods of ``per``
+    samples from index ``first`` (as :func:`harmonic_height`), then A and B minimise
+    sum_j |A exp(-i k x_j) + B exp(i k x_j) - Z_j|^2 (Mansard & Funke's separation at the
+    fundamental, :func:`jaxmps.metrics.reflection_three_gauge` in numpy): the height of the
+    wave travelling away from the paddle, without the reflected wave that a single gauge
+    reads on top of it. Linear in the series up to the final modulus, so differentiable.
+    """
+    xs_a = jnp.asarray(xs, dtype=eta.dtype)
+    if eta.ndim != 2 or eta.shape[1] != xs_a.shape[0] or xs_a.shape[0] < 3:
+        raise ValueError(f"incident_height: eta of shape {tuple(eta.shape)} and "
+                         f"{xs_a.shape[0]} gauge positions; allowed: (T, G) with G = len(xs) "
+                         ">= 3")
+    n = per * periods
+    seg = eta[first:first + n]
+    theta = 2.0 * jnp.pi * jnp.arange(n, dtype=seg.dtype) / per
+    c = 2.0 / n * jnp.sum(seg * jnp.cos(theta)[:, None], axis=0)
+    s = 2.0 / n * jnp.sum(seg * jnp.sin(theta)[:, None], axis=0)
+    z = c - 1j * s  # eta_j ~ Re[z_j exp(i theta)]
+    m = jnp.stack([jnp.exp(-1j * k * xs_a), jnp.exp(1j * k * xs_a)], axis=1)
+    mh = jnp.conj(m).T
+    coef = jnp.linalg.solve(mh @ m, mh @ z)
+    return 2.0 * jnp.abs(coef[0])
+
+
+def member_factors(members: int, spread: float) -> np.ndarray:
+    """Stroke-gain factors of an ensemble, shape (members,): exp(e_j) with e_j evenly spaced
+    over [-spread, +spread] (1.0 alone for one member). Symmetric in log, so for a height
+    proportional to the stroke the members' mean height is that of the unperturbed gain to
+    O(spread^2) (spread = 0.01: 2e-5)."""
+    if members == 1:
+        return np.ones(1)
+    return np.exp(np.linspace(-spread, spread, members))
 
 
 def _to_u(params: Params, fit: Sequence[str]) -> dict[str, Array]:
@@ -418,7 +461,7 @@ def _gauge_index(scene: Scene, gauge: float | int) -> int:
 
 def calibrate_stroke(
     scene: Scene,
-    gauge: float | int,
+    gauge: float | int | Sequence[float],
     target_height: float | None = None,
     *,
     start_gain: float = 1.0,
@@ -427,6 +470,8 @@ def calibrate_stroke(
     tol: float = 0.005,
     truncate: float | None = 1.0,
     height: str = "harmonic",
+    members: int = 1,
+    spread: float = 0.01,
     optimizer: Any = None,
     capacity: int | None = None,
     margin: float = 1.25,
@@ -436,18 +481,31 @@ def calibrate_stroke(
     face, or an index) equals ``target_height`` (m; default the scene's ``wave.height``).
 
     ``height``: the estimator over the whole periods of the steady window,
-    ``"harmonic"`` (default, :func:`harmonic_height`, 2 |a1|) or ``"max_min"``
-    (:func:`wave_height`); both are reported in the history's ``aux`` whichever is fitted.
-    Measured on ``small_flume`` (float64, 7.2 s, 2.4 particles per wave height), the loss is
-    rough either way, because the flow itself is: with max - min the height jumped by 14 %
-    between gains 1.276 and 1.308, with 2 |a1| by 6 % between 1.2587 and 1.2625. A target
-    tighter than that scatter is reached by luck, if at all; use a finer scene for one.
+    ``"harmonic"`` (default, :func:`harmonic_height`, 2 |a1|), ``"max_min"``
+    (:func:`wave_height`), or ``"incident"`` (:func:`incident_height`: the incident height
+    separated from the reflected wave; ``gauge`` is then a sequence of three or more gauge x,
+    over the window of the farthest). History rows carry the harmonic and max - min heights at
+    ``gauge`` (for ``"incident"``: at the middle gauge of the array) whichever is fitted.
+
+    ``members``: fit the mean height of an ensemble, one vmapped batch of ``members``
+    rollouts at the gains g exp(e_j), e_j evenly spaced over [-``spread``, +``spread``]
+    (:func:`member_factors`). The particle dynamics amplify any perturbation
+    (``experiments/horizon_smoothness.py``), so at the end of a record of several periods the
+    wave height of one run is a draw: on ``small_flume`` gains 0.2 % apart give heights at
+    x = 0.6 m that scatter by 2.3-3.4 % rms, at the scene's spacing and at half of it
+    (``experiments/stroke_landscape.py``). One run's height is then rough in the gain and a
+    target tighter than that scatter is met by luck; the ensemble's mean is that of the
+    typical run, with a standard error of the scatter over sqrt(members), reported per row
+    (``height_se``, with ``height_sd`` the members' relative standard deviation). Members
+    0.2 % apart are already independent draws there, so the default spread (+-1 %) costs no
+    accuracy: the mean height of members spread symmetrically in log is that of g.
 
     Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` evaluations. Loss
-    (log H - log H_target)^2, by Gauss-Newton (:func:`calibrate` ``method="gauss-newton"``;
-    ``optimizer`` receives the Gauss-Newton direction, default ``optax.sgd(1.0)``). History
-    rows carry ``aux`` = {height (the fitted estimator, m), height_error (relative),
-    height_harmonic, height_max_min (m)}, ``accepted`` and ``step``.
+    (log H - log H_target)^2, H the (ensemble-mean) height, by Gauss-Newton
+    (:func:`calibrate` ``method="gauss-newton"``; ``optimizer`` receives the Gauss-Newton
+    direction, default ``optax.sgd(1.0)``). History rows carry ``aux`` = {height (the fitted
+    estimator, m), height_error (relative), height_harmonic, height_max_min (m), height_sd,
+    height_se}, ``accepted`` and ``step``.
 
     ``truncate`` (s): differentiate through at most this much of the past (the state's
     derivative is stopped every ``truncate`` seconds, :func:`jaxmps.rollout.make_rollout`'s
@@ -461,25 +519,67 @@ def calibrate_stroke(
     if scene.type != "flume" or not scene.has_wavemaker:
         raise ValueError(f"scene: {scene.name!r} has no wavemaker; stroke calibration needs a "
                          "flume scene with a wavemaker")
-    if height not in ("harmonic", "max_min"):
-        raise ValueError(f"height: {height!r}; allowed: 'harmonic' or 'max_min'")
-    g = _gauge_index(scene, gauge)
+    if height not in ("harmonic", "max_min", "incident"):
+        raise ValueError(f"height: {height!r}; allowed: 'harmonic', 'max_min' or 'incident'")
+    if isinstance(members, bool) or not isinstance(members, int) or members < 1:
+        raise ValueError(f"members: {members!r}; allowed: an integer >= 1")
+    if not (isinstance(spread, (int, float)) and 0 <= spread <= 0.1):
+        raise ValueError(f"spread: {spread!r}; allowed: a number in [0, 0.1] (relative gain)")
+    xs = list(scene["gauges.x"])
+    if height == "incident":
+        if isinstance(gauge, (int, float)) or len(gauge) < 3:
+            raise ValueError(f"gauge: {gauge!r}; with height='incident' allowed: a sequence of "
+                             f">= 3 gauges of gauges.x = {xs!r} (m)")
+        arr = [_gauge_index(scene, x) for x in gauge]
+        if len(set(arr)) != len(arr):
+            raise ValueError(f"gauge: {gauge!r} repeats a gauge; allowed: distinct gauges")
+        g = arr[len(arr) // 2]
+        x_arr = [xs[i] for i in arr]
+        window = height_window(scene, max(x_arr))
+        k_wave = wavetheory.wavenumber(scene["wave.period"], scene["flume.depth"],
+                                       g=scene["physics.g"])
+    else:
+        if not isinstance(gauge, (int, float)):
+            raise ValueError(f"gauge: {gauge!r}; allowed: one x in gauges.x = {xs!r} (m) or "
+                             "an index (a sequence only with height='incident')")
+        g = _gauge_index(scene, gauge)
     target = float(scene["wave.height"] if target_height is None else target_height)
     if not target > 0:
         raise ValueError(f"target_height: {target!r} must be > 0 m")
-    first, per, periods = height_window(scene, scene["gauges.x"][g])
+    first, per, periods = height_window(scene, xs[g])
     p0 = params0 if params0 is not None else default_params(scene)
-    p0 = p0.replace(stroke_gain=jnp.asarray(start_gain, jnp.asarray(p0.delta).dtype))
-    size = _forward_capacity(scene, margin)
+    dtype = jnp.asarray(p0.delta).dtype
+    p0 = p0.replace(stroke_gain=jnp.asarray(start_gain, dtype))
+    factors = jnp.asarray(member_factors(members, spread), dtype)
+    size0 = _forward_capacity(scene, margin)
+
+    def size(params: Params) -> int:
+        # The ensemble's largest stroke compresses the most.
+        return size0(params.replace(stroke_gain=params.stroke_gain * factors[-1]))
+
     cap = capacity if capacity is not None else size(p0)
     log_t = math.log(target)
 
-    def residual(eta: Array):
+    def heights(eta: Array):
+        """Per member: (fitted estimator, harmonic, max - min) at the gauge; eta (T, G)."""
         h1 = harmonic_height(eta[:, g], first, per, periods)
         hm = wave_height(eta[:, g], first, per, periods)
-        h = h1 if height == "harmonic" else hm
-        return (jnp.log(h) - log_t)[None], {"height": h, "height_error": h / target - 1,
-                                            "height_harmonic": h1, "height_max_min": hm}
+        if height == "incident":
+            h = incident_height(eta[:, arr], x_arr, k_wave, *window)
+        else:
+            h = h1 if height == "harmonic" else hm
+        return h, h1, hm
+
+    def residual(eta: Array):
+        if members == 1:
+            hs = tuple(v[None] for v in heights(eta))
+        else:
+            hs = jax.vmap(heights)(eta)
+        h, h1, hm = (jnp.mean(v) for v in hs)
+        sd = (jnp.std(hs[0], ddof=1) / h) if members > 1 else jnp.zeros((), h.dtype)
+        return (jnp.log(h) - log_t)[None], {
+            "height": h, "height_error": h / target - 1, "height_harmonic": h1,
+            "height_max_min": hm, "height_sd": sd, "height_se": sd / math.sqrt(members)}
 
     k_trunc = None
     if truncate is not None:
@@ -488,7 +588,17 @@ def calibrate_stroke(
         k_trunc = max(1, round(truncate / scene["gauges.interval"]))
 
     def make_loss(cap: int):
-        return make_rollout(scene, cap, truncate_samples=k_trunc), residual
+        run = make_rollout(scene, cap, truncate_samples=k_trunc)
+        if members == 1:
+            return run, residual
+        batched = jax.vmap(run)
+
+        def forward(params: Params) -> Array:
+            return batched(params.replace(
+                stroke_gain=params.stroke_gain * factors,
+                delta=jnp.broadcast_to(params.delta, factors.shape)))
+
+        return forward, residual
 
     def stop(_loss, aux):
         return abs(aux["height_error"]) <= tol
@@ -585,6 +695,8 @@ def cli_main(args) -> int:
             ("--start-gain", args.start_gain, args.start_gain > 0, "> 0"),
             ("--iterations", args.iterations, args.iterations >= 1, ">= 1"),
             ("--tol", args.tol, 0 < args.tol < 1, "in (0, 1)"),
+            ("--members", args.members, args.members >= 1, "an integer >= 1"),
+            ("--spread", args.spread, 0 <= args.spread <= 0.1, "in [0, 0.1]"),
             ("--target-height", args.target_height,
              args.target_height is None or args.target_height > 0, "> 0 m")):
         if not ok:
@@ -609,13 +721,15 @@ def cli_main(args) -> int:
             return
         a = row["aux"]
         note = "" if row.get("accepted", True) else "  rejected: loss rose, step halved"
+        se = f" +- {100 * a['height_se']:.2f}" if args.members > 1 else ""
         print(f"iteration {row['iteration']:2d}: stroke_gain = "
               f"{row['params']['stroke_gain']:.5f}  H = {a['height']:.5f} m "
-              f"({100 * a['height_error']:+.2f} %)  loss = {row['loss']:.3e}  "
+              f"({100 * a['height_error']:+.2f}{se} %)  loss = {row['loss']:.3e}  "
               f"|grad| = {row['grad_norm']:.3e}  ({row['wall_s']:.1f} s){note}", flush=True)
 
     res = calibrate_stroke(scene, gauge, target, start_gain=args.start_gain,
-                           iterations=args.iterations, tol=args.tol, progress=show)
+                           iterations=args.iterations, tol=args.tol, progress=show,
+                           members=args.members, spread=args.spread)
     last = [r for r in res.history if r.get("accepted", True)][-1]  # the fitted point
     n_it = res.history[-1]["iteration"]
     status = (f"converged in {n_it} iterations" if res.converged
@@ -625,7 +739,8 @@ def cli_main(args) -> int:
           f"{100 * last['aux']['height_error']:+.2f} %): {status}")
     if out is not None:
         doc = {"scene": scene.name, "gauge_x": gauge, "target_height": target,
-               "tol": args.tol, "start_gain": args.start_gain, **res.to_dict()}
+               "tol": args.tol, "start_gain": args.start_gain, "members": args.members,
+               "spread": args.spread, **res.to_dict()}
         tmp = out.with_name(out.name + ".tmp")
         tmp.write_text(json.dumps(doc, indent=2) + "\n")
         tmp.replace(out)  # never a half-written file

@@ -10,7 +10,13 @@ import optax
 import pytest
 
 from jaxmps import load_scene
-from jaxmps.calibrate import calibrate, harmonic_height, height_window, wave_height
+from jaxmps.calibrate import (
+    calibrate,
+    harmonic_height,
+    height_window,
+    incident_height,
+    wave_height,
+)
 from jaxmps.cli import main
 from jaxmps.rollout import RolloutOverflowError, make_rollout
 from jaxmps.state import Params
@@ -234,6 +240,8 @@ def _cli(args):
     (["--start-gain", "-1"], "--start-gain"),
     (["--iterations", "0"], "--iterations"),
     (["--tol", "2"], "--tol"),
+    (["--members", "0"], "--members"),
+    (["--spread", "0.5"], "--spread"),
     (["--target-height", "0"], "--target-height"),
     (["--set", "time.duration=3.0"], "time.duration"),
     (["--set", "wave.hieght=0.1"], "wave.height"),
@@ -252,3 +260,105 @@ def test_calibrate_cli_does_not_overwrite(tmp_path, capsys):
     out.write_text("keep")
     assert _cli(["--out", str(out)]) == 2
     assert "--force" in capsys.readouterr().err and out.read_text() == "keep"
+
+
+def test_incident_height_separates_a_reflected_wave():
+    # eta_j = a cos(w t - k x_j) + Kr a cos(w t + k x_j + phi): one gauge reads between
+    # (1 - Kr) and (1 + Kr) times the incident height, the three-gauge separation reads it
+    # exactly (to float32 round-off) and agrees with the numpy reference in jaxmps.metrics.
+    from jaxmps import metrics
+
+    per, periods, first = 50, 4, 10
+    k, a, kr, phi = 4.6, 0.03, 0.3, 0.7
+    xs = [0.45, 0.6, 0.75]
+    t = jnp.arange(first + per * periods) * (1.0 / per)
+    w = 2 * jnp.pi
+    eta = jnp.stack([a * jnp.cos(w * t - k * x) + kr * a * jnp.cos(w * t + k * x + phi)
+                     + 0.004 * jnp.cos(2 * (w * t - k * x)) for x in xs], axis=1)
+    h = float(incident_height(eta, xs, k, first, per, periods))
+    assert h == pytest.approx(2 * a, rel=1e-5)
+    singles = [float(harmonic_height(eta[:, j], first, per, periods)) for j in range(3)]
+    assert max(abs(s / (2 * a) - 1) for s in singles) > 0.1  # the reflection is visible
+    sl = slice(first, first + per * periods)
+    ref = metrics.reflection_three_gauge(np.asarray(t[sl]), np.asarray(eta[sl]).T,
+                                         np.asarray(xs), k, float(w))
+    assert 2 * ref["a_incident"] == pytest.approx(h, rel=1e-5)
+    with pytest.raises(ValueError, match=">= 3"):
+        incident_height(eta[:, :2], xs[:2], k, first, per, periods)
+
+
+def _fake_flume(monkeypatch, scene, height_of_gain, seen):
+    """Replace the rollout of calibrate_stroke by a progressive regular wave whose height at
+    the gauges is height_of_gain(g): the ensemble plumbing without a particle simulation.
+    ``seen`` collects the gains each forward call receives."""
+    import importlib
+
+    from jaxmps import wavetheory
+
+    cal = importlib.import_module("jaxmps.calibrate")  # the module, not jaxmps.calibrate()
+
+    xs = jnp.asarray(scene["gauges.x"])
+    n = round(scene["time.duration"] / scene["gauges.interval"])
+    t = (jnp.arange(n) + 1) * scene["gauges.interval"]
+    k = wavetheory.wavenumber(scene["wave.period"], scene["flume.depth"])
+    w = 2 * jnp.pi / scene["wave.period"]
+
+    def make_rollout(_scene, _cap, truncate_samples=None):
+        def run(p):
+            jax.debug.callback(lambda g: seen.append(float(g)), p.stroke_gain)
+            return 0.5 * height_of_gain(p.stroke_gain) * jnp.cos(w * t[:, None] - k * xs)
+        return run
+
+    monkeypatch.setattr(cal, "make_rollout", make_rollout)
+    monkeypatch.setattr(cal, "_forward_capacity", lambda _s, _m: (lambda p: 8))
+
+
+def test_ensemble_calibration_fits_the_members_mean_height(monkeypatch):
+    # A rough height: H = 0.05 g (1 + 0.04 sin(2 pi g / 0.0023)), 4 % wiggles 0.2 % of the
+    # gain apart as in small_flume's runs, which the truncated derivative does not see (it
+    # keeps the direct response, here 0.05 g). The ensemble of 9 members over +-1 % averages
+    # the wiggle down to 0.4-0.6 % of the height, and its rows report the members' mean, spread
+    # and standard error.
+    from jaxmps.calibrate import calibrate_stroke, member_factors
+
+    scene = load_scene("small_flume", {"gauges.x": [0.45, 0.6, 0.75]})
+
+    def rough(g):
+        return 0.05 * g * (1 + jax.lax.stop_gradient(0.04 * jnp.sin(2 * jnp.pi * g / 0.0023)))
+
+    seen = []
+    _fake_flume(monkeypatch, scene, rough, seen)
+    res = calibrate_stroke(scene, 0.6, 0.06, start_gain=0.8, members=9, spread=0.01,
+                           iterations=10, tol=0.01, truncate=None)
+    f = member_factors(9, 0.01)
+    assert f[0] == pytest.approx(math.exp(-0.01)) and f[4] == 1.0 and len(f) == 9
+    row = res.history[0]
+    hs = np.asarray(rough(jnp.asarray(0.8 * f, jnp.float32)))
+    assert row["aux"]["height"] == pytest.approx(float(np.mean(hs)), rel=1e-5)
+    assert row["aux"]["height_sd"] == pytest.approx(float(np.std(hs, ddof=1) / np.mean(hs)),
+                                                    rel=1e-3)
+    assert row["aux"]["height_se"] == pytest.approx(row["aux"]["height_sd"] / 3, rel=1e-5)
+    assert sorted(seen[:9]) == pytest.approx(sorted(0.8 * f), rel=1e-6)
+    assert res.converged and abs(res.history[-1]["aux"]["height_error"]) <= 0.01
+    g_fit = float(res.params.stroke_gain)
+    assert g_fit == pytest.approx(1.2, rel=0.01)  # where the smooth 0.05 g meets 0.06 m
+    # The incident estimator on the same (progressive) wave gives the same height.
+    inc = calibrate_stroke(scene, [0.45, 0.6, 0.75], 0.06, start_gain=0.8, members=3,
+                           height="incident", iterations=0, truncate=None)
+    r0 = inc.history[0]["aux"]
+    assert r0["height"] == pytest.approx(r0["height_harmonic"], rel=1e-4)
+
+
+def test_calibrate_stroke_refuses_bad_ensemble_and_array_input():
+    from jaxmps.calibrate import calibrate_stroke
+
+    scene = load_scene("small_flume", {"gauges.x": [0.45, 0.6, 0.75]})
+    for kw, needle in (({"members": 0}, "members"), ({"members": 2.5}, "members"),
+                       ({"spread": 0.5}, "spread"), ({"height": "mean"}, "height"),
+                       ({"height": "incident"}, ">= 3 gauges"),
+                       ({"gauge": [0.45, 0.6]}, "sequence only")):
+        args = {"gauge": 0.6, **kw}
+        with pytest.raises(ValueError, match=needle):
+            calibrate_stroke(scene, args.pop("gauge"), **args)
+    with pytest.raises(ValueError, match="repeats"):
+        calibrate_stroke(scene, [0.45, 0.6, 0.6], height="incident")
