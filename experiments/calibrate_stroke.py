@@ -11,15 +11,16 @@ iteration history (loss, stroke_gain, height, gradient, accepted, wall time) and
 calibrate_stroke.png.
 
 ``--members K`` fits the mean height of an ensemble of K vmapped runs at gains spread over
-+-``--spread`` (relative, in log) about the fitted gain, because one run's height on this coarse
-scene is a draw with a scatter of about 3 % (``experiments/stroke_landscape.py``). The check
-then adds an independent ensemble at the fitted gain: K - 1 members at the midpoints of the
-fit's grid, so none of them is a member the fit saw; its mean and standard error say whether
-the typical wave at the fitted gain meets the target. ``--height incident`` fits the incident
-height separated by the ``--array`` gauges (Mansard & Funke), added to the scene's gauges.
++-``--spread`` (relative, in log; default 0.05) about the fitted gain, because one run's height
+on this coarse scene is a draw with a scatter of about 3 % (``experiments/stroke_landscape.py``).
+The check then adds an independent ensemble at the fitted gain: K - 1 members at the midpoints
+of the fit's grid, so none of them is a member the fit saw; its mean and standard error say
+whether the typical wave at the fitted gain meets the target. ``--height incident`` fits the
+incident height separated by the ``--array`` gauges (Mansard & Funke), added to the scene's
+gauges.
 
     python experiments/calibrate_stroke.py [--set key=value ...] [--gauge 0.6]
-        [--members 8 --spread 0.01] [--height incident --array 0.45 0.6 0.75] [--name NAME]
+        [--members 6 --spread 0.05] [--height incident --array 0.45 0.6 0.75] [--name NAME]
 """
 
 from __future__ import annotations
@@ -62,7 +63,8 @@ def main() -> None:
     ap.add_argument("--array", type=float, nargs="+", default=[0.45, 0.6, 0.75],
                     help="gauges of the incident separation (m), with --height incident")
     ap.add_argument("--members", type=int, default=1)
-    ap.add_argument("--spread", type=float, default=0.01)
+    ap.add_argument("--spread", type=float, default=0.05,
+                    help="members' gain spread, in log (the recorded run used 0.01)")
     ap.add_argument("--capacity", type=int, default=None)
     ap.add_argument("--truncate", type=float, default=1.0,
                     help="truncated back-propagation horizon (s); 0 for the exact gradient")
@@ -196,8 +198,19 @@ def plot(out: dict, path: Path) -> None:
     ax[0].set(xlabel="iteration", ylabel="stroke_gain", title="paddle stroke gain")
     ax[0].legend()
     ax[1].axhspan(-1, 1, color="0.9", label="within 1 %")
-    ax[1].set(xlabel="iteration", ylabel="height error (%)",
-              title=f"wave height at x = {out['gauge_x']} m")
+    what = (f"incident height ({min(out['array'])}-{max(out['array'])} m)"
+            if out.get("height_estimator") == "incident"
+            else f"wave height at x = {out['gauge_x']} m")
+    if out.get("members", 1) > 1:
+        what += f", mean of {out['members']}"
+        chk = out["driver_check"].get("ensemble")
+        key = {"incident": "incident", "max_min": "max_min"}.get(out["height_estimator"],
+                                                                  "harmonic")
+        if chk is not None:
+            ax[1].errorbar([h[-1]["iteration"] + 1], [100 * chk[f"{key}_mean_error"]],
+                           yerr=[100 * chk[f"{key}_se"]], fmt="s", color="k", capsize=3,
+                           label="independent check +- se")
+    ax[1].set(xlabel="iteration", ylabel="height error (%)", title=what)
     ax[1].legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -175,7 +175,7 @@ def member_factors(members: int, spread: float) -> np.ndarray:
     """Stroke-gain factors of an ensemble, shape (members,): exp(e_j) with e_j evenly spaced
     over [-spread, +spread] (1.0 alone for one member). Symmetric in log, so for a height
     proportional to the stroke the members' mean height is that of the unperturbed gain to
-    O(spread^2) (spread = 0.01: 2e-5)."""
+    O(spread^2) (spread = 0.05: 4e-4 for uniform offsets)."""
     if members == 1:
         return np.ones(1)
     return np.exp(np.linspace(-spread, spread, members))
@@ -471,7 +471,7 @@ def calibrate_stroke(
     truncate: float | None = 1.0,
     height: str = "harmonic",
     members: int = 1,
-    spread: float = 0.01,
+    spread: float = 0.05,
     optimizer: Any = None,
     capacity: int | None = None,
     margin: float = 1.25,
@@ -496,9 +496,16 @@ def calibrate_stroke(
     (``experiments/stroke_landscape.py``). One run's height is then rough in the gain and a
     target tighter than that scatter is met by luck; the ensemble's mean is that of the
     typical run, with a standard error of the scatter over sqrt(members), reported per row
-    (``height_se``, with ``height_sd`` the members' relative standard deviation). Members
-    0.2 % apart are already independent draws there, so the default spread (+-1 %) costs no
-    accuracy: the mean height of members spread symmetrically in log is that of g.
+    (``height_se``, with ``height_sd`` the members' relative standard deviation), as far as
+    the members are independent draws. The mean height of members spread symmetrically in log
+    is that of g to O(spread^2) (the height is about proportional to the stroke), so a wide
+    ``spread`` costs no accuracy and buys independence. Measured on ``small_flume`` (float32,
+    7.2 s, incident height, six members over +-1 %): the fit reached +0.65 % +- 0.90 %, but an
+    independent five-member check at that gain read +3.77 % +- 0.85 % and the fit's
+    neighbouring ensembles +2.7 to +4.5 %: the runs' noise is correlated over about 1 % of
+    gain, so members 0.4 % apart are not independent draws. Hence the default +-5 % (members
+    2 % apart for six). Six independent members still give a standard error of about 1.3 %
+    there; a 1 % fit needs tens (README).
 
     Stops when |H / H_target - 1| <= ``tol`` or after ``iterations`` evaluations. Loss
     (log H - log H_target)^2, H the (ensemble-mean) height, by Gauss-Newton
@@ -527,7 +534,7 @@ def calibrate_stroke(
         raise ValueError(f"spread: {spread!r}; allowed: a number in [0, 0.1] (relative gain)")
     xs = list(scene["gauges.x"])
     if height == "incident":
-        if isinstance(gauge, (int, float)) or len(gauge) < 3:
+        if np.ndim(gauge) != 1 or len(gauge) < 3:
             raise ValueError(f"gauge: {gauge!r}; with height='incident' allowed: a sequence of "
                              f">= 3 gauges of gauges.x = {xs!r} (m)")
         arr = [_gauge_index(scene, x) for x in gauge]
@@ -539,7 +546,7 @@ def calibrate_stroke(
         k_wave = wavetheory.wavenumber(scene["wave.period"], scene["flume.depth"],
                                        g=scene["physics.g"])
     else:
-        if not isinstance(gauge, (int, float)):
+        if np.ndim(gauge) != 0:
             raise ValueError(f"gauge: {gauge!r}; allowed: one x in gauges.x = {xs!r} (m) or "
                              "an index (a sequence only with height='incident')")
         g = _gauge_index(scene, gauge)

@@ -81,8 +81,8 @@ def _add_calibrate(sub) -> None:
     c.add_argument("--members", type=int, default=1,
                    help="fit the mean height of this many vmapped runs at gains spread by "
                         "--spread about the fitted one (one run's height is a draw)")
-    c.add_argument("--spread", type=float, default=0.01,
-                   help="relative gain spread of the members, in log (default 0.01)")
+    c.add_argument("--spread", type=float, default=0.05,
+                   help="relative gain spread of the members, in log (default 0.05)")
     c.add_argument("--out", default=None, help="JSON file for the history")
     c.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     c.add_argument("--quiet", action="store_true", help="print only the result")
