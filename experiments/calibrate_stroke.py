@@ -204,8 +204,7 @@ def plot(out: dict, path: Path) -> None:
     if out.get("members", 1) > 1:
         what += f", mean of {out['members']}"
         chk = out["driver_check"].get("ensemble")
-        key = {"incident": "incident", "max_min": "max_min"}.get(out["height_estimator"],
-                                                                  "harmonic")
+        key = out["height_estimator"]  # the check's keys use the estimators' names
         if chk is not None:
             ax[1].errorbar([h[-1]["iteration"] + 1], [100 * chk[f"{key}_mean_error"]],
                            yerr=[100 * chk[f"{key}_se"]], fmt="s", color="k", capsize=3,
