@@ -18,7 +18,14 @@ import math
 import jax.numpy as jnp
 from jax import Array
 
-__all__ = ["make_absorber"]
+from jaxmps.registry import Registry
+
+__all__ = ["ABSORBER", "make_absorber"]
+
+ABSORBER = Registry(
+    "absorber.kind",
+    "velocity factor of a far-end zone: fn(x0 (m, zone start), length (m), strength (1/s), "
+    "dt (s)) -> factor(x (N,)) -> (N,) in [0, 1]", extra=("none",))
 
 
 def _relaxation_profile(xi: Array, psi: float = 0.9, b: float = 1.0) -> Array:
@@ -28,25 +35,37 @@ def _relaxation_profile(xi: Array, psi: float = 0.9, b: float = 1.0) -> Array:
     return jnp.clip(f, 0.0, 1.0)
 
 
+@ABSORBER.register("relaxation")
+def _relaxation(x0: float, length: float, strength: float, dt: float):
+    xc = x0 + 0.5 * length
+
+    def factor(x):
+        xi = (x - xc) / (0.5 * length)
+        f = jnp.where(jnp.abs(xi) <= 1.0, _relaxation_profile(xi), 0.0)
+        # Beyond the centre the zone stays fully on up to the end wall.
+        f = jnp.where(xi > 0.0, 1.0, f)
+        return 1.0 - jnp.minimum(1.0, f * strength * dt)
+
+    return factor
+
+
+@ABSORBER.register("damping")
+def _damping(x0: float, length: float, strength: float, dt: float):
+    def factor(x):
+        f = jnp.clip((x - x0) / length, 0.0, 1.0)
+        return jnp.maximum(0.0, 1.0 - dt * strength * f * f)
+
+    return factor
+
+
 def make_absorber(kind: str, x_end: float, length: float, strength: float, dt: float):
-    """Return absorb(position (N, 2), velocity (N, 2), fluid (N,) bool) -> velocity."""
+    """Return absorb(position (N, 2), velocity (N, 2), fluid (N,) bool) -> velocity for the
+    zone [x_end - length, x_end] (m) of the registered ``kind``."""
+    if kind not in ABSORBER or kind in ABSORBER.extra:
+        names = ", ".join(repr(n) for n in ABSORBER if n not in ABSORBER.extra)
+        raise ValueError(f"absorber.kind: {kind!r} is not one of {names}")
     x0 = x_end - length
-
-    if kind == "damping":
-        def factor(x):
-            f = jnp.clip((x - x0) / length, 0.0, 1.0)
-            return jnp.maximum(0.0, 1.0 - dt * strength * f * f)
-    elif kind == "relaxation":
-        xc = x0 + 0.5 * length
-
-        def factor(x):
-            xi = (x - xc) / (0.5 * length)
-            f = jnp.where(jnp.abs(xi) <= 1.0, _relaxation_profile(xi), 0.0)
-            # Beyond the centre the zone stays fully on up to the end wall.
-            f = jnp.where(xi > 0.0, 1.0, f)
-            return 1.0 - jnp.minimum(1.0, f * strength * dt)
-    else:
-        raise ValueError(f"absorber.kind: {kind!r} is not 'damping' or 'relaxation'")
+    factor = ABSORBER[kind](x0, length, strength, dt)
 
     def absorb(position: Array, velocity: Array, fluid: Array) -> Array:
         fac = jnp.where(fluid & (position[:, 0] > x0), factor(position[:, 0]), 1.0)

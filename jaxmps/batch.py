@@ -28,7 +28,7 @@ from jax import Array
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from jaxmps.rollout import _cached_model, is_overflow_error, make_rollout
+from jaxmps.rollout import make_rollout, size_capacity, with_capacity
 from jaxmps.scene import Scene
 from jaxmps.state import Params
 
@@ -68,13 +68,10 @@ def batch_size(params: Params) -> int:
 
 def _capacity_for(scene: Scene, params: Params, margin: float) -> int:
     """Neighbour capacity from a forward run of the member with the largest stroke (the most
-    compression), times ``margin``."""
-    from jaxmps.simulate import Runner
-
+    compression), times ``margin`` (:func:`jaxmps.rollout.size_capacity`)."""
     k = int(np.argmax(np.asarray(params.stroke_gain)))
     member = jax.tree_util.tree_map(lambda x: x[k], params)
-    res = Runner(_cached_model(scene)).run(member)
-    return int(res.capacity * margin) + 2
+    return size_capacity(scene, member, margin)
 
 
 def batch_rollout(
@@ -106,16 +103,12 @@ def batch_rollout(
         mesh = Mesh(np.asarray(list(devices)), ("batch",))
         sharding = NamedSharding(mesh, P("batch"))
         params = jax.device_put(params, sharding)
-    for attempt in range(retries + 1):
-        run = make_rollout(scene, cap)
+
+    def run_at(c: int) -> Array:
+        run = make_rollout(scene, c)
         fn = jax.jit(jax.vmap(run), in_shardings=sharding, out_shardings=sharding) \
             if sharding is not None else jax.jit(jax.vmap(run))
-        try:
-            out = fn(params)
-            out.block_until_ready()
-            return out[:b]
-        except Exception as err:  # noqa: BLE001 - re-raised unless it is an overflow
-            if not is_overflow_error(err) or attempt == retries:
-                raise
-            cap = int(cap * 1.5) + 2
-    raise AssertionError("unreachable")
+        return fn(params)
+
+    out, _ = with_capacity(run_at, cap, retries=retries)
+    return out[:b]

@@ -438,12 +438,10 @@ def _gauss_newton(make_loss, params0: Params, fit: tuple[str, ...], *, capacity:
 
 
 def _forward_capacity(scene: Scene, margin: float) -> Callable[[Params], int]:
-    from jaxmps.rollout import _cached_model
-    from jaxmps.simulate import Runner
+    from jaxmps.rollout import size_capacity
 
     def size(params: Params) -> int:
-        res = Runner(_cached_model(scene)).run(params)
-        return int(res.capacity * margin) + 2
+        return size_capacity(scene, params, margin)
 
     return size
 

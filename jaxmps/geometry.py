@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jaxmps.scene import Scene
+from jaxmps.config import GeometryConfig
 
 __all__ = ["Kind", "Particles", "build", "column_top", "KINDS_JSON"]
 
@@ -81,29 +81,29 @@ def _layers_kind(dist_layers: np.ndarray, wall_layers: int, moving: bool) -> np.
     return np.where(dist_layers < wall_layers, wall, dummy).astype(np.int8)
 
 
-def build(scene: Scene, paddle_travel: float = 0.0) -> Particles:
-    """Build the initial particles of ``scene``.
+def build(geometry: GeometryConfig, paddle_travel: float = 0.0) -> Particles:
+    """Build the initial particles of a scene's ``geometry`` (``Scene.compile().geometry``).
 
     ``paddle_travel`` (m) is the largest paddle excursion to the left of its mean face: the
     floor is extended under it so the paddle always slides on the bed.
     """
-    l0 = scene.l0
-    wl = scene["particles.wall_layers"]
-    layers = wl + scene["particles.dummy_layers"]
-    nx = int(round(scene.inner_length / l0))
+    l0 = geometry.l0
+    wl = geometry.wall_layers
+    layers = wl + geometry.dummy_layers
+    nx = int(round(geometry.nominal_length / l0))
     length = nx * l0
-    nz_wall = int(round(scene.wall_height / l0))
-    flume = scene.type == "flume"
+    nz_wall = int(round(geometry.wall_height / l0))
+    flume = geometry.type == "flume"
 
     parts: list[np.ndarray] = []
     kinds: list[np.ndarray] = []
 
     # Fluid.
-    if scene.type == "dam_break":
-        fx = int(round(scene["dam.width"] / l0))
-        fz = int(round(scene["dam.height"] / l0))
+    if geometry.type == "dam_break":
+        fx = int(round(geometry.dam_width / l0))
     else:
-        fx, fz = nx, int(round(scene.still_depth / l0))
+        fx = nx
+    fz = int(round(geometry.nominal_depth / l0))
     fluid = _block(fx, fz, 0.0, 0.0, l0)
     parts.append(fluid)
     kinds.append(np.full(len(fluid), Kind.FLUID, np.int8))
@@ -137,8 +137,8 @@ def build(scene: Scene, paddle_travel: float = 0.0) -> Particles:
     order = np.lexsort((position[:, 1], col))
     position, kind = position[order], kind[order]
 
-    headroom = max(0.5 * scene.wall_height, 10 * l0)
+    headroom = max(0.5 * geometry.wall_height, 10 * l0)
     x_min = -(n_left + 2) * l0
     bounds = (x_min, -(layers + 2) * l0, length + (layers + 2) * l0,
-              scene.wall_height + headroom)
+              geometry.wall_height + headroom)
     return Particles(position=position, kind=kind, l0=l0, length=length, bounds=bounds)

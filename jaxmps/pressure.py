@@ -90,10 +90,13 @@ def source(
 
 
 class CGInfo(NamedTuple):
-    """Iterations used and the final relative residual |b - A x| / |b| of one solve."""
+    """One solve: iterations used; the true relative residual |b - A x| / |b| recomputed from
+    the returned x (0 for b = 0); ``converged``: CG's own residual reached the tolerance before
+    ``maxiter`` (or the true one is below it)."""
 
     iterations: Array
     residual: Array
+    converged: Array
 
 
 def _pcg(matvec, b: Array, x0: Array, precond: Callable[[Array], Array], tol: float,
@@ -122,8 +125,11 @@ def _pcg(matvec, b: Array, x0: Array, precond: Callable[[Array], Array], tol: fl
 
     rz0 = jnp.vdot(r0, z0)
     x, r, *_, k = lax.while_loop(cond, body, (x0, r0, z0, z0, rz0, jnp.int32(0)))
-    res = jnp.sqrt(jnp.vdot(r, r))
-    return x, k, res
+    running = jnp.vdot(r, r)
+    true_r = b - matvec(x)  # CG's recursive residual drifts from the true one in float32
+    res = jnp.sqrt(jnp.vdot(true_r, true_r))
+    converged = (running <= tol2) | (res <= tol)
+    return x, k, res, converged
 
 
 def cg_solve(
@@ -139,7 +145,8 @@ def cg_solve(
     """Solve A x = b by Jacobi-preconditioned CG warm-started at ``x0`` (gradient stopped).
 
     Differentiable in ``b`` and in the operator's arrays through the implicit adjoint; the
-    residual is recomputed in the solver, relative to |b| (0 for b = 0). The adjoint solve
+    residual is recomputed from the returned x at exit (one more matvec), relative to |b|
+    (0 for b = 0), and ``converged`` says whether the solve stopped below ``tol``. The adjoint solve
     (reverse mode) runs to ``adjoint_tol`` (default ``tol``) from a cold start. ``symmetric``
     runs it on the forward matvec instead of JAX's transpose of it (a scatter-add, the costly
     half of the adjoint on CPU); only for an operator that is symmetric, as A is when the
@@ -161,17 +168,17 @@ def cg_solve(
         norm = jnp.sqrt(jnp.vdot(rhs, rhs))
         scale = jnp.where(norm > 0, norm, 1.0)
         guess = x0 / scale
-        x, k, res = _pcg(matvec, rhs / scale, guess, precond, tol, maxiter)
-        return x * scale, (k, jnp.where(norm > 0, res, 0.0))
+        x, k, res, ok = _pcg(matvec, rhs / scale, guess, precond, tol, maxiter)
+        return x * scale, (k, jnp.where(norm > 0, res, 0.0), ok | (norm == 0))
 
     def transpose_solve(matvec, rhs):
         # Adjoint solve: same symmetric operator, cold start (the cotangent is unrelated to x0).
         norm = jnp.sqrt(jnp.vdot(rhs, rhs))
         scale = jnp.where(norm > 0, norm, 1.0)
-        x, k, res = _pcg(matvec, rhs / scale, jnp.zeros_like(rhs), precond, atol, maxiter)
-        return x * scale, (k, res)
+        x, k, res, ok = _pcg(matvec, rhs / scale, jnp.zeros_like(rhs), precond, atol, maxiter)
+        return x * scale, (k, res, ok | (norm == 0))
 
-    x, (k, res) = lax.custom_linear_solve(op.matvec, b, solve, transpose_solve,
-                                          symmetric=symmetric, has_aux=True)
-    return x, CGInfo(iterations=k, residual=res)
+    x, (k, res, ok) = lax.custom_linear_solve(op.matvec, b, solve, transpose_solve,
+                                              symmetric=symmetric, has_aux=True)
+    return x, CGInfo(iterations=k, residual=res, converged=ok)
 

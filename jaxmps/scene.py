@@ -4,7 +4,10 @@ A scene is data: its type (``tank``, ``dam_break`` or ``flume``), geometry, reso
 switches and the components it declares (gauges, wavemaker, absorber, probes). It is resolved
 once, outside ``jit``, from a built-in TOML file or a user's TOML file plus ``--set`` overrides,
 and validated against :data:`SCHEMA`, the single source of truth for every key (type, unit,
-default, allowed range or choices, meaning). Nothing in this module touches JAX.
+default, allowed range or choices, meaning); the model-choice keys take their allowed names from
+the registries of :mod:`jaxmps.models` and :mod:`jaxmps.absorber`. ``Scene.compile()`` turns a
+resolved scene into the typed :class:`jaxmps.config.Config` that every module below this layer
+takes. Nothing in this module computes with JAX.
 
 Coordinates used by every key: x = 0 at the inner face of the left wall (the paddle's mean face in
 a flume), z = 0 at the bed (inner face of the floor); SI units.
@@ -20,6 +23,16 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
+
+from jaxmps.absorber import ABSORBER
+from jaxmps.models import (
+    AV_FORM,
+    GRADIENT_REFERENCE,
+    LAPLACIAN,
+    PPE_SOURCE,
+    SURFACE_TEST,
+    WARM_START,
+)
 
 __all__ = [
     "SCHEMA",
@@ -91,7 +104,7 @@ SCHEMA: dict[str, Key] = {
            "apply the artificial viscosity to approaching pairs only"),
         _k("physics.av_form", str, "seed", "-",
            "'seed': the seed's term on u_ji; 'filtered': on u_ji minus its linear part",
-           choices=("seed", "filtered")),
+           choices=AV_FORM),
         _k("physics.av_walls", bool, False, "-",
            "include fluid-wall pairs in the artificial viscosity (acts as strong wall friction)"),
         _k("physics.B", float, 500.0, "1/s", "Kondo-Koshizuka B at dt = 1 ms", 0.0, 1e6),
@@ -107,6 +120,15 @@ SCHEMA: dict[str, Key] = {
         _k("physics.source_radius", str, "re_n", "-",
            "radius of the number density in the PPE source: 're_n' or 're_lap'",
            choices=("re_n", "re_lap")),
+        _k("physics.ppe_source", str, "kondo_koshizuka", "-",
+           "PPE source term: 'kondo_koshizuka' (the seed's B, Gamma source)",
+           choices=PPE_SOURCE),
+        _k("physics.laplacian", str, "standard", "-",
+           "Laplacian model of the PPE and the viscosity: 'standard' (Koshizuka's, "
+           "w = re/r - 1)", choices=LAPLACIAN),
+        _k("physics.surface_test", str, "density_count", "-",
+           "free-surface test: 'density_count' (n* < beta n0 and the count test)",
+           choices=SURFACE_TEST),
         _k("physics.beta", float, 0.97, "-", "free surface if n* < beta n0 (and count test)",
            0.5, 1.0),
         _k("physics.count_ratio", float, 0.85, "-",
@@ -115,7 +137,7 @@ SCHEMA: dict[str, Key] = {
         _k("physics.gradient_reference", str, "min", "-",
            "reference pressure of the gradient: 'min' (the seed's P^), 'self' (P_i) or "
            "'min_piezometric' (P_i less the neighbourhood's drop in P + rho g z)",
-           choices=("min", "self", "min_piezometric")),
+           choices=GRADIENT_REFERENCE),
         _k("physics.gradient_correction", bool, True, "-", "use the corrective matrix C_i"),
         _k("physics.det_min", float, 0.2, "-",
            "fall back to the uncorrected gradient where det(C_i) < det_min / d^2", 0.0, 1.0),
@@ -134,7 +156,10 @@ SCHEMA: dict[str, Key] = {
            "adjoint CG on the forward matvec (A is symmetric) instead of its JAX transpose"),
         _k("solver.warm_start", str, "previous", "-",
            "CG initial guess: 'previous' pressure or linear 'extrapolate' from two levels",
-           choices=("previous", "extrapolate")),
+           choices=WARM_START),
+        _k("solver.nonconverged", str, "warn", "-",
+           "a CG solve that ends above solver.cg_tol at solver.cg_maxiter: 'warn' (once, "
+           "then counted) or 'error' (the run stops)", choices=("warn", "error")),
         _k("solver.skin", float, 0.0, "l0",
            "neighbour-list skin (0: derived, max(0.3, 3 u_ref dt / l0))", 0.0, 3.0),
         _k("solver.capacity_multiplier", float, 1.3, "-", "neighbour-list capacity margin",
@@ -178,7 +203,7 @@ SCHEMA: dict[str, Key] = {
            "active absorption's gauge, from the paddle's mean face (0: derived)", 0.0, 1000.0,
            types=("flume",)),
         _k("absorber.kind", str, "damping", "-", "far-end absorber",
-           choices=("relaxation", "damping", "none"), types=("flume",)),
+           choices=ABSORBER, types=("flume",)),
         _k("absorber.length", float, 0.0, "m", "absorber length (0: one wavelength)", 0.0, 1000.0,
            types=("flume",)),
         _k("absorber.strength", float, 10.0, "1/s",
@@ -380,6 +405,16 @@ class Scene:
 
     def to_toml(self, units: bool = False) -> str:
         return to_toml(self.values, units=units)
+
+    def compile(self):
+        """The typed :class:`jaxmps.config.Config` of this scene (computed once, cached)."""
+        cfg = self.__dict__.get("_config")
+        if cfg is None:
+            from jaxmps.config import compile_scene
+
+            cfg = compile_scene(self)
+            object.__setattr__(self, "_config", cfg)
+        return cfg
 
 
 RULES: tuple[str, ...] = (

@@ -21,8 +21,8 @@ computes exactly what the uninterrupted one would have.
 
 from __future__ import annotations
 
-import math
 import time
+import warnings
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -39,12 +39,19 @@ from jaxmps.io import STATE_FIELDS, Checkpoint
 from jaxmps.scene import Scene, from_toml, to_toml
 from jaxmps.state import Params, State
 from jaxmps.step import Model, default_params, make_model
+from jaxmps.trajectory import trajectory
 
-__all__ = ["SimulationError", "RunResult", "Runner", "resume", "runner_for", "simulate"]
+__all__ = ["SimulationError", "SolverWarning", "RunResult", "Runner", "resume", "runner_for",
+           "simulate"]
 
 
 class SimulationError(RuntimeError):
-    """A run that went wrong (non-finite values, escaped particles, repeated overflow)."""
+    """A run that went wrong (non-finite values, escaped particles, repeated overflow, a CG
+    solve that did not converge with ``solver.nonconverged = 'error'``)."""
+
+
+class SolverWarning(UserWarning):
+    """A pressure solve stopped at ``solver.cg_maxiter`` above ``solver.cg_tol``."""
 
 
 @dataclass
@@ -64,19 +71,12 @@ class RunResult:
     reallocations: int
     capacity: int
     frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
+    cg_nonconverged: int = 0  # steps whose CG solve stopped at cg_maxiter above cg_tol
 
 
 def _chunk(step, sample, state: State, params: Params, nbrs, n_samples: int, inner_steps: int):
-    def inner(carry, _):
-        s, nb = carry
-        s, nb, d = step(s, params, nb)
-        return (s, nb), d
-
-    def outer(carry, _):
-        carry, diags = jax.lax.scan(inner, carry, None, length=inner_steps)
-        return carry, (sample(carry[0]), diags)
-
-    (state, nbrs), (samples, diags) = jax.lax.scan(outer, (state, nbrs), None, length=n_samples)
+    (state, nbrs), (samples, diags) = trajectory(step, sample, n_samples, inner_steps)(
+        (state, nbrs), params)
     return state, nbrs, samples, diags
 
 
@@ -152,7 +152,8 @@ class Runner:
         with time, duration (s), steps, start_step, end_step, wall (s, this call),
         fraction and cg_iterations (the chunk's mean).
         """
-        m, sc = self.model, self.scene
+        m = self.model
+        cfg = m.config
         if resume is not None:
             state = State(**{k: jnp.asarray(v) for k, v in resume.state.items()})
             if state.position.shape != (m.n, 2) or state.position.dtype != m.dtype:
@@ -164,7 +165,7 @@ class Runner:
                                  f"the scene's ({m.paddle_state_size},) (wavemaker.absorption)")
             if params is None:
                 params = Params(**{k: jnp.asarray(v, m.dtype) for k, v in resume.params.items()})
-        params = params if params is not None else default_params(sc, m.dtype)
+        params = params if params is not None else default_params(cfg, m.dtype)
         state = state if state is not None else m.initial_state(params)
         if resume is not None:
             nbrs = self.restore_neighbors(resume)
@@ -177,18 +178,15 @@ class Runner:
                             reference_position=nbrs.reference_position + 1e6)
         dt = m.dt
         se = m.sample_every
-        duration = sc["time.duration"] if duration is None else duration
+        duration = cfg.time.duration if duration is None else duration
         start_step = int(state.step)
         t_start = float(state.time)
         total_steps = max(1, int(round(duration / dt)) - start_step)
         # Whole gauge samples in chunks, then the remaining steps as one short sample.
         n_samples_total, remainder = divmod(total_steps, se)
-        fi = sc["output.frame_interval"]
-        frames_on = fi > 0 and (writer is not None or keep_frames)
-        if frames_on:
-            chunk_samples = max(1, int(round(fi / (se * dt))))
-        else:
-            chunk_samples = max(1, int(math.ceil(sc["solver.chunk_steps"] / se)))
+        frames_on = cfg.output.frame_interval > 0 and (writer is not None or keep_frames)
+        chunk_samples = (cfg.time.frames_chunk_samples if frames_on
+                         else cfg.time.chunk_samples)
         if resume is not None and start_step % (chunk_samples * se):
             raise ValueError(f"checkpoint at step {start_step} is not on the scene's chunk grid "
                              f"({chunk_samples * se} steps)")
@@ -235,6 +233,7 @@ class Runner:
         t0 = time.perf_counter()
         done = 0
         reallocations = 0
+        nonconverged = 0
         while done < n_samples_total or remainder:
             if done < n_samples_total:
                 ns, inner = min(chunk_samples, n_samples_total - done), se
@@ -264,6 +263,21 @@ class Runner:
                 raise SimulationError(
                     f"step {step_no} (t = {step_no * dt:.4f} s): {int(bad[k])} particle(s) "
                     "non-finite or outside the domain")
+            bad_cg = ~d["cg_converged"].astype(bool)
+            if bad_cg.any():
+                k = int(np.argmax(bad_cg))
+                step_no = int(start_state.step) + k + 1
+                what = (f"step {step_no} (t = {step_no * dt:.4f} s): the pressure solve stopped "
+                        f"at solver.cg_maxiter = {cfg.solver.cg_maxiter} with relative residual "
+                        f"{float(d['cg_residual'][k]):.3g} > solver.cg_tol = "
+                        f"{cfg.solver.cg_tol:g}")
+                if cfg.solver.nonconverged == "error":
+                    raise SimulationError(f"{what} (solver.nonconverged = 'error')")
+                if nonconverged == 0:
+                    warnings.warn(f"{what}; later ones are counted (raise solver.cg_maxiter, "
+                                  "or set solver.nonconverged = 'error' to stop)",
+                                  SolverWarning, stacklevel=2)
+                nonconverged += int(bad_cg.sum())
             for k, v in d.items():
                 diags.setdefault(k, []).append(v)
             t_s = (int(start_state.step) + inner * np.arange(1, ns + 1)) * dt
@@ -304,7 +318,7 @@ class Runner:
             probe_pressure=np.concatenate(p_p) if p_p else np.zeros((0, 0)),
             diagnostics=diag, state=state, n_steps=int(state.step), wall_time_s=wall,
             n_particles=m.n, reallocations=reallocations, capacity=int(nbrs.max_occupancy),
-            frames=frames)
+            frames=frames, cg_nonconverged=nonconverged)
 
 
 _RUNNERS: OrderedDict[tuple[str, bool], Runner] = OrderedDict()
@@ -340,29 +354,31 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
 
     runner = runner_for(scene)
     m = runner.model
-    params = params if params is not None else default_params(scene, m.dtype)
+    cfg = m.config
+    params = params if params is not None else default_params(cfg, m.dtype)
     writer = None
     if out is not None:
         attrs = {"jaxmps_version": __version__, "jax_version": jax.__version__,
                  "backend": jax.default_backend(), "n_particles": m.n, "n_steps": 0,
                  "wall_time_s": 0.0, "dt": m.dt, "length_effective": m.particles.length}
         writer = Writer(out, m.kind, KINDS_JSON, scene.to_toml(), attrs,
-                        gauge_x=np.asarray(scene["gauges.x"]) if scene.has_gauges else None,
-                        probe_points=np.asarray(scene["probes.points"])
-                        if scene.has_probes else None,
+                        gauge_x=np.asarray(cfg.gauges.x) if cfg.gauges is not None else None,
+                        probe_points=np.asarray(cfg.probes.points)
+                        if cfg.probes is not None else None,
                         dtype=np.dtype(m.dtype), diagnostics=runner.diagnostic_dtypes(),
                         params={"delta": np.asarray(params.delta),
                                 "stroke_gain": np.asarray(params.stroke_gain)},
                         paddle_size=m.paddle_state_size)
     try:
-        result = runner.run(params, duration=scene["time.duration"], writer=writer,
+        result = runner.run(params, duration=cfg.time.duration, writer=writer,
                             progress=progress, keep_frames=keep_frames)
     except BaseException:
         if writer is not None:
             writer.close()  # everything written so far stays readable, with its checkpoint
         raise
     if writer is not None:
-        writer.close(n_steps=result.n_steps, wall_time_s=result.wall_time_s, complete=True)
+        writer.close(n_steps=result.n_steps, wall_time_s=result.wall_time_s, complete=True,
+                     cg_nonconverged=result.cg_nonconverged)
     return result
 
 
@@ -388,13 +404,19 @@ def resume(path: str | Path,
     runner = runner_for(scene)
     writer, ck = Writer.resume(path)
     try:
-        part = runner.run(duration=scene["time.duration"], writer=writer, progress=progress,
+        part = runner.run(duration=scene.compile().time.duration, writer=writer,
+                          progress=progress,
                           resume=ck, wall_offset=ck.wall_time_s)
     except BaseException:
         writer.close()
         raise
     wall = ck.wall_time_s + part.wall_time_s
-    writer.close(n_steps=part.n_steps, wall_time_s=wall, complete=True)
+    f = writer.f
+    conv = f["diagnostics"].get("cg_converged")
+    n_bad_cg = 0 if conv is None else int(np.sum(~conv[: valid_lengths(f)["diagnostics"]]
+                                                  .astype(bool)))
+    writer.close(n_steps=part.n_steps, wall_time_s=wall, complete=True,
+                 cg_nonconverged=n_bad_cg)
     with open_read(path) as f:
         n = valid_lengths(f)
 
@@ -410,4 +432,5 @@ def resume(path: str | Path,
     return RunResult(gauge_t=g_t, gauge_eta=g_eta, gauge_raw0=part.gauge_raw0, probe_t=p_t,
                      probe_pressure=p_p, diagnostics=diag, state=part.state,
                      n_steps=part.n_steps, wall_time_s=wall, n_particles=part.n_particles,
-                     reallocations=part.reallocations, capacity=part.capacity)
+                     reallocations=part.reallocations, capacity=part.capacity,
+                     cg_nonconverged=n_bad_cg)

@@ -66,13 +66,16 @@ class Params:
 @_register
 @dataclass(frozen=True)
 class Diagnostics:
-    """Per-step diagnostics: CG iterations and relative residual, surface count, rebuilt flag,
+    """Per-step diagnostics: CG iterations, the true relative residual |b - A x| / |b| at exit
+    and whether the solve converged (stopped below solver.cg_tol, not at cg_maxiter), surface
+    count, rebuilt flag,
     max fluid speed (m/s), min fluid pair distance (m), count of bad (non-finite or escaped)
     particles, the active absorption's paddle correction X_c (m; None, so not recorded,
     without one)."""
 
     cg_iterations: Array
     cg_residual: Array
+    cg_converged: Array
     n_surface: Array
     rebuilt: Array
     max_speed: Array

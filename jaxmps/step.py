@@ -1,28 +1,34 @@
-"""Step: one MPS time step built from a scene (REFERENCE section 3).
+"""Step: one MPS time step, composed of named sub-steps built from a compiled scene (REFERENCE
+section 3).
 
 Owns the order of operations of a step and the static model a scene compiles to; must not do
-I/O. ``make_model(scene)`` captures every static choice (kinds, radii, constants, components) in
-closures, so a scene without a wavemaker, an absorber or gauges never traces them.
+I/O or read scene keys (it takes the typed :class:`jaxmps.config.Config`). ``make_model(scene)``
+captures every static choice (model names resolved through the registries of
+:mod:`jaxmps.models`, radii, constants, components) in closures, so a scene without a
+wavemaker, an absorber or gauges never traces them.
 
-Order of one step k -> k+1 (time t -> t + dt):
- 1. neighbour-list update (rebuild when the skin criterion says so);
- 2. predictor for fluid particles: u* = u + dt (nu lap u + g + a_AV), r* = r + dt u*;
+Sub-steps of one step k -> k+1 (time t -> t + dt), each a small pure function made by a
+``make_*`` factory of this module:
+ 1. ``neighbours``: the neighbour-list update (rebuild when the skin criterion says so);
+ 2. ``predictor``: for fluid particles u* = u + dt (nu lap u + g + a_AV), r* = r + dt u*;
     paddle particles take their prescribed position and velocity at t + dt (with active
     absorption, plus the correction from the elevation at its gauge at r^k);
- 3. optional collision guard on close approaching fluid pairs;
- 4. n* at r*, free-surface flags (n* < beta n0 and neighbour count < count_ratio N0);
- 5. PPE (Kondo-Koshizuka source) by warm-started Jacobi CG; optional clamp of P < 0;
- 6. corrected gradient with the neighbourhood minimum P^ at r*; u, r corrected; a fluid
-    particle found behind the paddle's face is put back on it (``Paddle.keep_in_front``);
- 7. absorber on fluid velocities; n^k (computed at the start from r^k) is kept as n^{k-1}.
+ 3. ``collision_guard`` (optional) on close approaching fluid pairs;
+ 4. ``free_surface``: n* at r*, the surface test (``physics.surface_test``);
+ 5. ``pressure_solve``: the PPE (``physics.ppe_source``, ``physics.laplacian``) by
+    warm-started (``solver.warm_start``) Jacobi CG; optional clamp of P < 0;
+ 6. ``correction``: the corrected gradient with the reference ``physics.gradient_reference``
+    at r*; u, r corrected;
+ 7. ``boundaries``: a fluid particle behind the paddle's face is put back on it
+    (``Paddle.keep_in_front``); the absorber on fluid velocities;
+ 8. ``diagnostics``; n^k (computed at the start from r^k) is kept as n^{k-1}.
 Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the bed (m).
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -31,29 +37,36 @@ from jax import Array
 from jax.ad_checkpoint import checkpoint_name
 
 from jaxmps import gauges as gauges_mod
+from jaxmps import models
 from jaxmps import operators as ops
 from jaxmps.absorber import make_absorber
+from jaxmps.config import Config
 from jaxmps.geometry import Kind, Particles, build, column_top
 from jaxmps.kernel import lattice_constants
 from jaxmps.neighbors import NeighborPlan, make_plan
-from jaxmps.pressure import cg_solve, make_operator, source
+from jaxmps.pressure import cg_solve, make_operator
 from jaxmps.scene import Scene
 from jaxmps.state import Diagnostics, Params, State
-from jaxmps.surface import free_surface
 from jaxmps.wavemaker import Paddle, make_paddle
 
-__all__ = ["Model", "make_model", "default_params"]
+__all__ = ["Model", "make_model", "default_params", "dtype_of"]
 
 
-def default_params(scene: Scene, dtype: Any | None = None) -> Params:
+def _config(scene: Scene | Config) -> Config:
+    return scene if isinstance(scene, Config) else scene.compile()
+
+
+def default_params(scene: Scene | Config, dtype: Any | None = None) -> Params:
     """Params at the scene's defaults: delta = physics.delta, stroke_gain = 1."""
-    dtype = dtype or _dtype(scene)
-    return Params(delta=jnp.asarray(scene["physics.delta"], dtype),
+    cfg = _config(scene)
+    dtype = dtype or dtype_of(cfg)
+    return Params(delta=jnp.asarray(cfg.physics.delta, dtype),
                   stroke_gain=jnp.asarray(1.0, dtype))
 
 
-def _dtype(scene: Scene):
-    if scene["solver.dtype"] == "float64":
+def dtype_of(scene: Scene | Config):
+    """The state's dtype for ``solver.dtype`` (float64 needs 64-bit JAX enabled)."""
+    if _config(scene).solver.dtype == "float64":
         if not jax.config.jax_enable_x64:
             raise ValueError(
                 "solver.dtype: 'float64' needs 64-bit JAX: call "
@@ -63,23 +76,52 @@ def _dtype(scene: Scene):
     return jnp.float32
 
 
+class Pairs(NamedTuple):
+    """Pair data of one step's neighbour list: idx (N, K); geometry at r^k; whether neighbour j
+    carries a pressure (fluid or wall) and whether it is fluid, (N, K) bool."""
+
+    idx: Array
+    geom: ops.PairGeometry
+    has_p_j: Array
+    fluid_j: Array
+
+
+class Predicted(NamedTuple):
+    """The predictor's output: u*, r* (N, 2); n^k (N,) at the source radius; t^{k+1} () s;
+    the paddle's state and its active-absorption correction (X_c, U_c) or None."""
+
+    u_star: Array
+    r_star: Array
+    n_k: Array
+    t1: Array
+    paddle_state: Array
+    correction: tuple[Array, Array] | None
+
+
 @dataclass(frozen=True, eq=False)
 class Model:
     """Everything static about a scene's simulation, and its pure step function."""
 
     scene: Scene
+    config: Config
     particles: Particles
     plan: NeighborPlan
     dtype: Any
-    dt: float
-    sample_every: int
     n0_n: float
     n0_lap: float
     count0: int
     lap_coef_lap: float  # 2d/(lambda0 n0) for re_lap, 1/m^2
     paddle: Paddle | None
 
-    # -- static arrays ------------------------------------------------------------------------
+    # -- static values --------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self.config.time.dt
+
+    @property
+    def sample_every(self) -> int:
+        return self.config.time.sample_every
+
     @property
     def kind(self) -> np.ndarray:
         return self.particles.kind
@@ -109,6 +151,19 @@ class Model:
     def moving_idx(self) -> np.ndarray:
         return np.nonzero(self._mask(Kind.MOVING_WALL, Kind.MOVING_DUMMY))[0]
 
+    @property
+    def re_n(self) -> float:
+        return self.config.physics.re_n
+
+    @property
+    def re_lap(self) -> float:
+        return self.config.physics.re_lap
+
+    @property
+    def re_source(self) -> float:
+        """Radius (m) of the number density in the PPE source."""
+        return self.config.physics.re_source
+
     # -- set-up -------------------------------------------------------------------------------
     def initial_state(self, params: Params, nbrs=None) -> State:
         """Particles at rest on the lattice with a hydrostatic initial pressure (Pa).
@@ -117,7 +172,7 @@ class Model:
         """
         p0 = self.particles.position
         fluid = self.fluid_np
-        rho, g = self.scene["physics.rho"], self.scene["physics.g"]
+        rho, g = self.config.physics.rho, self.config.physics.g
         pressure = np.zeros(self.n)
         # Hydrostatic guess per column: rho g (top of the fluid column - z).
         l0 = self.particles.l0
@@ -144,90 +199,36 @@ class Model:
                       paddle=jnp.zeros(self.paddle_state_size, self.dtype))
         return state
 
-    @property
-    def re_n(self) -> float:
-        return self.scene["physics.re_n"] * self.particles.l0
-
-    @property
-    def re_source(self) -> float:
-        """Radius (m) of the number density in the PPE source."""
-        key = self.scene["physics.source_radius"]
-        return self.re_lap if key == "re_lap" else self.re_n
-
-    @property
-    def re_lap(self) -> float:
-        return self.scene["physics.re_lap"] * self.particles.l0
-
-    # -- the step -----------------------------------------------------------------------------
-    def make_step(self):
-        """Return step(state, params, nbrs) -> (state, nbrs, Diagnostics); pure and jittable."""
-        sc = self.scene
-        dt = self.dt
-        l0 = self.particles.l0
-        rho, g, nu, c = sc["physics.rho"], sc["physics.g"], sc["physics.nu"], sc["physics.c"]
-        re_n, re_lap = self.re_n, self.re_lap
-        scale = 1e-3 / dt if sc["physics.source_scaling"] == "dimensionless" else 1.0
-        b_coef = sc["physics.B"] * scale
-        gamma_coef = sc["physics.Gamma"] * scale * scale
-        alpha_dt2 = 1.0 / (rho * c * c * dt * dt)
-        beta, count_ratio = sc["physics.beta"], sc["physics.count_ratio"]
+    # -- sub-steps ----------------------------------------------------------------------------
+    def make_predictor(self):
+        """predictor(state, params, pairs) -> Predicted: forces, the paddle's motion, r*."""
+        ph = self.config.physics
+        dt, g, nu, c = self.dt, ph.g, ph.nu, ph.c
+        re_n, re_lap, re_src = self.re_n, self.re_lap, self.re_source
+        n0_n, det_min, av_only, av_walls = self.n0_n, ph.det_min, ph.av_approaching_only, \
+            ph.av_walls
+        lap_w = models.LAPLACIAN[ph.laplacian]
+        av_form = models.AV_FORM[ph.av_form]
         fluid = jnp.asarray(self.fluid_np)
-        has_p = jnp.asarray(self.pressure_np)
         moving = self.moving_idx
         paddle = self.paddle
-        paddle_height = sc.wall_height
         base = jnp.asarray(self.particles.position[moving], self.dtype) if paddle else None
         awas = paddle.absorption if paddle is not None else None
-        if awas is not None:
-            x_awas = jnp.asarray([awas.x], self.dtype)
+        x_awas = jnp.asarray([awas.x], self.dtype) if awas is not None else None
         gvec = jnp.asarray([0.0, -g], self.dtype)
-        x_min, z_min, x_max, z_max = self.particles.bounds
-        absorb = None
-        if sc.has_absorber:
-            absorb = make_absorber(sc["absorber.kind"], self.particles.length,
-                                   sc["absorber.length"], sc["absorber.strength"], dt)
-        collision = sc["physics.collision"]
-        coll_d = sc["physics.collision_distance"] * l0
-        coll_e = sc["physics.restitution"]
-        tol, maxiter = sc["solver.cg_tol"], sc["solver.cg_maxiter"]
-        adj_tol = sc["solver.adjoint_tol"]  # resolve() derives it when given as 0
-        adj_sym = sc["solver.adjoint_symmetric"]
-        extrapolate = sc["solver.warm_start"] == "extrapolate"
-        clamp = sc["physics.clamp_negative"]
-        correct, det_min = sc["physics.gradient_correction"], sc["physics.det_min"]
-        av_only = sc["physics.av_approaching_only"]
-        grad_ref = sc["physics.gradient_reference"]
-        src_lap = sc["physics.source_radius"] == "re_lap"
-        re_src = self.re_source
-        n0_src = self.n0_lap if src_lap else self.n0_n
-        av_filter = sc["physics.av_form"] == "filtered"
-        av_walls = sc["physics.av_walls"]
-        n0_n, count0 = self.n0_n, self.count0
-        plan = self.plan
+        l0 = self.particles.l0
 
-        def step(state: State, params: Params, nbrs):
+        def predictor(state: State, params: Params, pairs: Pairs) -> Predicted:
             pos, vel = state.position, state.velocity
-            speed = jnp.sqrt(jnp.sum(vel * vel, axis=1))
-            vmax = jax.lax.stop_gradient(jnp.max(jnp.where(fluid, speed, 0.0)))
-            nbrs, rebuilt = plan.update(pos, nbrs, vmax + g * dt, dt)
-            idx = nbrs.idx
-            has_p_j = ops.gather(has_p, idx, fill=False)
-            fluid_j = ops.gather(fluid, idx, fill=False)
-
-            # 2. predictor
-            geom = ops.pair_geometry(pos, idx)
+            idx, geom = pairs.idx, pairs.geom
             n_k = ops.number_density(ops.weight(geom, re_src))
             acc = jnp.broadcast_to(gvec, vel.shape)
             if nu > 0:
-                acc = acc + nu * ops.laplacian(vel, idx, ops.weight(geom, re_lap),
-                                               self.lap_coef_lap)
+                acc = acc + nu * ops.laplacian(vel, idx, lap_w(geom, re_lap), self.lap_coef_lap)
             # Artificial viscosity: always traced, since delta is a traced parameter.
             w_av = ops.weight(geom, re_n)
-            grad_u = None
-            if av_filter:
-                w_f = jnp.where(fluid_j, w_av, 0.0)
-                grad_u = ops.velocity_gradient(vel, idx, geom, w_f, n0_n, det_min)
-            av_mask = (w_av > 0) & (has_p_j if av_walls else fluid_j)
+            grad_u = av_form(vel, idx, geom, jnp.where(pairs.fluid_j, w_av, 0.0), n0_n, det_min)
+            av_mask = (w_av > 0) & (pairs.has_p_j if av_walls else pairs.fluid_j)
             acc = acc + ops.artificial_viscosity(vel, idx, geom, av_mask, re_n, c, n0_n,
                                                  params.delta, av_only, grad_u)
             u_star = jnp.where(fluid[:, None], vel + dt * acc, vel)
@@ -249,68 +250,169 @@ class Model:
             r_star = jnp.where(fluid[:, None], pos + dt * u_star, pos)
             if paddle is not None:
                 r_star = r_star.at[moving].set(pos_m)
+            return Predicted(u_star, r_star, n_k, t1, paddle_state, correction)
 
-            # 3. collision guard
-            if collision:
-                g_c = ops.pair_geometry(r_star, idx)
-                e = g_c.rij / g_c.r[..., None]
-                uij = ops.gather(u_star, idx) - u_star[:, None, :]
-                vn = jnp.sum(uij * e, axis=-1)
-                hit = g_c.valid & (g_c.r < coll_d) & (vn < 0) & has_p_j & fluid[:, None]
-                du = jnp.where(hit, 0.5 * (1.0 + coll_e) * vn, 0.0)
-                du_i = jnp.einsum("nk,nka->na", du, e)
-                u_new_c = jnp.where(fluid[:, None], u_star + du_i, u_star)
-                r_star = jnp.where(fluid[:, None], r_star + dt * (u_new_c - u_star), r_star)
-                u_star = u_new_c
+        return predictor
 
-            # 4. number density and free surface at r*
+    def make_collision_guard(self):
+        """collision_guard(u*, r*, pairs) -> (u*, r*): inelastic kicks of close approaching
+        fluid pairs (``physics.collision``), or None when the scene has none."""
+        ph = self.config.physics
+        if not ph.collision:
+            return None
+        dt, coll_d, coll_e = self.dt, ph.collision_distance, ph.restitution
+        fluid = jnp.asarray(self.fluid_np)
+
+        def collision_guard(u_star: Array, r_star: Array, pairs: Pairs):
+            g_c = ops.pair_geometry(r_star, pairs.idx)
+            e = g_c.rij / g_c.r[..., None]
+            uij = ops.gather(u_star, pairs.idx) - u_star[:, None, :]
+            vn = jnp.sum(uij * e, axis=-1)
+            hit = g_c.valid & (g_c.r < coll_d) & (vn < 0) & pairs.has_p_j & fluid[:, None]
+            du = jnp.where(hit, 0.5 * (1.0 + coll_e) * vn, 0.0)
+            du_i = jnp.einsum("nk,nka->na", du, e)
+            u_new = jnp.where(fluid[:, None], u_star + du_i, u_star)
+            r_new = jnp.where(fluid[:, None], r_star + dt * (u_new - u_star), r_star)
+            return u_new, r_new
+
+        return collision_guard
+
+    def make_free_surface(self):
+        """free_surface(r*, idx) -> (geom at r*, w at re_n, surface flags, n*)."""
+        ph = self.config.physics
+        test = models.SURFACE_TEST[ph.surface_test]
+        has_p = jnp.asarray(self.pressure_np)
+        re_n, n0_n, count0 = self.re_n, self.n0_n, self.count0
+
+        def free_surface(r_star: Array, idx: Array):
             geom_s = ops.pair_geometry(r_star, idx)
             w_n = ops.weight(geom_s, re_n)
-            surface, n_star = free_surface(w_n, has_p, n0_n, count0, beta, count_ratio)
-            active = has_p & ~surface
+            surface, n_star = test(w_n, has_p, n0_n, count0, ph.beta, ph.count_ratio)
+            return geom_s, w_n, surface, n_star
 
-            # 5. PPE
+        return free_surface
+
+    def make_pressure_solve(self):
+        """pressure_solve(state, pairs, geom at r*, surface, n*, n^k) -> (P (N,) Pa, CGInfo)."""
+        ph, so = self.config.physics, self.config.solver
+        dt, rho, c = self.dt, ph.rho, ph.c
+        scale = 1e-3 / dt if ph.source_scaling == "dimensionless" else 1.0
+        b_coef = ph.B * scale
+        gamma_coef = ph.Gamma * scale * scale
+        alpha_dt2 = 1.0 / (rho * c * c * dt * dt)
+        has_p = jnp.asarray(self.pressure_np)
+        src_lap = ph.source_radius == "re_lap"
+        re_src, re_lap = self.re_source, self.re_lap
+        n0_src = self.n0_lap if src_lap else self.n0_n
+        source = models.PPE_SOURCE[ph.ppe_source]
+        lap_w = models.LAPLACIAN[ph.laplacian]
+        guess_of = models.WARM_START[so.warm_start]
+
+        def pressure_solve(state: State, pairs: Pairs, geom_s: ops.PairGeometry,
+                           surface: Array, n_star: Array, n_k: Array):
+            active = has_p & ~surface
             if src_lap:
                 n_star = ops.number_density(ops.weight(geom_s, re_src))
             rhs = source(n_star, n_k, state.n_prev, n0_src, dt, b_coef, gamma_coef)
             rhs = jnp.where(active, rhs, 0.0)
-            w_lap = ops.weight(geom_s, re_lap)
-            op = make_operator(idx, w_lap, has_p_j, active, self.lap_coef_lap, rho, alpha_dt2)
-            if extrapolate:
-                guess = jnp.maximum(2.0 * state.pressure - state.pressure_prev, 0.0)
-            else:
-                guess = state.pressure
-            p, info = cg_solve(op, rhs, guess, tol=tol, maxiter=maxiter, adjoint_tol=adj_tol,
-                              symmetric=adj_sym)
+            op = make_operator(pairs.idx, lap_w(geom_s, re_lap), pairs.has_p_j, active,
+                               self.lap_coef_lap, rho, alpha_dt2)
+            guess = guess_of(state.pressure, state.pressure_prev)
+            p, info = cg_solve(op, rhs, guess, tol=so.cg_tol, maxiter=so.cg_maxiter,
+                               adjoint_tol=so.adjoint_tol, symmetric=so.adjoint_symmetric)
             # Named so a rollout's jax.checkpoint can keep the solution instead of re-solving.
             p = checkpoint_name(p, "ppe_pressure")
             p = jnp.where(active, p, 0.0)
-            if clamp:
+            if ph.clamp_negative:
                 p = jnp.maximum(p, 0.0)
+            return p, info
 
-            # 6. gradient and correction
-            w_g = jnp.where(has_p_j, w_n, 0.0)
-            if grad_ref == "min":
-                p_hat = ops.neighbourhood_min(p, idx, w_g)
-            elif grad_ref == "min_piezometric":
-                p_hat = ops.piezometric_min(p, r_star[:, 1], rho * g, idx, w_g)
-            else:
-                p_hat = p
-            grad = ops.gradient(p, p_hat, idx, geom_s, w_g, n0_n, correct, det_min)
+        return pressure_solve
+
+    def make_correction(self):
+        """correction(P, u*, r*, pairs, geom at r*, w at re_n) -> (u, r) at k+1."""
+        ph = self.config.physics
+        dt, rho, g = self.dt, ph.rho, ph.g
+        reference = models.GRADIENT_REFERENCE[ph.gradient_reference]
+        fluid = jnp.asarray(self.fluid_np)
+        n0_n = self.n0_n
+
+        def correction(p: Array, u_star: Array, r_star: Array, pairs: Pairs,
+                       geom_s: ops.PairGeometry, w_n: Array):
+            w_g = jnp.where(pairs.has_p_j, w_n, 0.0)
+            p_hat = reference(p, r_star, pairs.idx, w_g, rho * g)
+            grad = ops.gradient(p, p_hat, pairs.idx, geom_s, w_g, n0_n, ph.gradient_correction,
+                                ph.det_min)
             u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
             r_new = jnp.where(fluid[:, None], r_star + dt * (u_new - u_star), r_star)
+            return u_new, r_new
+
+        return correction
+
+    def make_boundaries(self):
+        """boundaries(r, u, t^{k+1}, params, paddle correction) -> (r, u): the paddle guard
+        and the absorber (each only where the scene has it)."""
+        cfg = self.config
+        fluid = jnp.asarray(self.fluid_np)
+        paddle = self.paddle
+        height = cfg.geometry.wall_height
+        absorb = None
+        if cfg.absorber is not None:
+            absorb = make_absorber(cfg.absorber.kind, self.particles.length,
+                                   cfg.absorber.length, cfg.absorber.strength, self.dt)
+
+        def boundaries(r_new: Array, u_new: Array, t1: Array, params: Params, correction):
             if paddle is not None:
                 r_new, u_new = paddle.keep_in_front(r_new, u_new, fluid, t1, params.stroke_gain,
-                                                    paddle_height, correction)
-
-            # 7. absorber, density for the next step, diagnostics
+                                                    height, correction)
             if absorb is not None:
                 u_new = absorb(r_new, u_new, fluid)
+            return r_new, u_new
+
+        return boundaries
+
+    # -- the step -----------------------------------------------------------------------------
+    def make_step(self):
+        """Return step(state, params, nbrs) -> (state, nbrs, Diagnostics); pure and jittable."""
+        g, dt = self.config.physics.g, self.dt
+        fluid = jnp.asarray(self.fluid_np)
+        has_p = jnp.asarray(self.pressure_np)
+        x_min, z_min, x_max, z_max = self.particles.bounds
+        re_n = self.re_n
+        plan = self.plan
+        awas = self.paddle is not None and self.paddle.absorption is not None
+        predictor = self.make_predictor()
+        collision_guard = self.make_collision_guard()
+        free_surface = self.make_free_surface()
+        pressure_solve = self.make_pressure_solve()
+        correction = self.make_correction()
+        boundaries = self.make_boundaries()
+
+        def step(state: State, params: Params, nbrs):
+            # 1. neighbours
+            vel = state.velocity
+            speed = jnp.sqrt(jnp.sum(vel * vel, axis=1))
+            vmax = jax.lax.stop_gradient(jnp.max(jnp.where(fluid, speed, 0.0)))
+            nbrs, rebuilt = plan.update(state.position, nbrs, vmax + g * dt, dt)
+            idx = nbrs.idx
+            pairs = Pairs(idx=idx, geom=ops.pair_geometry(state.position, idx),
+                          has_p_j=ops.gather(has_p, idx, fill=False),
+                          fluid_j=ops.gather(fluid, idx, fill=False))
+            # 2.-7.
+            pr = predictor(state, params, pairs)
+            u_star, r_star = pr.u_star, pr.r_star
+            if collision_guard is not None:
+                u_star, r_star = collision_guard(u_star, r_star, pairs)
+            geom_s, w_n, surface, n_star = free_surface(r_star, idx)
+            p, info = pressure_solve(state, pairs, geom_s, surface, n_star, pr.n_k)
+            u_new, r_new = correction(p, u_star, r_star, pairs, geom_s, w_n)
+            r_new, u_new = boundaries(r_new, u_new, pr.t1, params, pr.correction)
             new = State(position=r_new, velocity=u_new, pressure=p,
-                        pressure_prev=state.pressure, n_prev=n_k, time=t1,
-                        step=state.step + 1, paddle=paddle_state)
-            # Minimum fluid pair distance of the positions this step started from (r^k).
-            ff = geom.valid & fluid[:, None] & fluid_j & (geom.r < re_n)
+                        pressure_prev=state.pressure, n_prev=pr.n_k, time=pr.t1,
+                        step=state.step + 1, paddle=pr.paddle_state)
+            # 8. diagnostics. Minimum fluid pair distance of the positions at r^k.
+            geom = pairs.geom
+            ff = geom.valid & fluid[:, None] & pairs.fluid_j & (geom.r < re_n)
             min_d = jnp.min(jnp.where(ff, geom.r, jnp.inf))
             x, z = r_new[:, 0], r_new[:, 1]
             bad = ~(jnp.isfinite(x) & jnp.isfinite(z) & jnp.isfinite(u_new).all(axis=1)
@@ -318,12 +420,13 @@ class Model:
             diag = Diagnostics(
                 cg_iterations=info.iterations,
                 cg_residual=info.residual,
+                cg_converged=info.converged,
                 n_surface=jnp.sum(surface & fluid),
                 rebuilt=rebuilt,
                 max_speed=jnp.max(jnp.where(fluid, jnp.sqrt(jnp.sum(u_new**2, axis=1)), 0.0)),
                 min_distance=min_d,
                 n_bad=jnp.sum(bad),
-                paddle_offset=paddle_state[0] if awas is not None else None,
+                paddle_offset=pr.paddle_state[0] if awas else None,
             )
             return new, nbrs, diag
 
@@ -331,13 +434,13 @@ class Model:
 
     def make_sample(self):
         """Return sample(state) -> dict of raw gauge readings (G,) m and probe pressures (P,)."""
-        sc = self.scene
+        cfg = self.config
         fluid = jnp.asarray(self.fluid_np)
         has_p = jnp.asarray(self.pressure_np)
         l0 = self.particles.l0
-        xg = jnp.asarray(sc["gauges.x"], self.dtype) if sc.has_gauges else None
-        pts = jnp.asarray(sc["probes.points"], self.dtype) if sc.has_probes else None
-        width = sc["gauges.width"] * l0
+        xg = jnp.asarray(cfg.gauges.x, self.dtype) if cfg.gauges is not None else None
+        pts = jnp.asarray(cfg.probes.points, self.dtype) if cfg.probes is not None else None
+        width = cfg.gauges.width if cfg.gauges is not None else None
         re_n = self.re_n
 
         def sample(state: State) -> dict[str, Array]:
@@ -354,41 +457,35 @@ class Model:
 
 def make_model(scene: Scene) -> Model:
     """Compile-time model of a scene: particles, constants, neighbour plan, components."""
-    dtype = _dtype(scene)
-    paddle = make_paddle(scene) if scene.has_wavemaker else None
+    cfg = scene.compile()
+    dtype = dtype_of(cfg)
+    paddle = (make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt)
+              if cfg.wavemaker is not None else None)  # reading0 = 0: travel only
     travel = paddle.max_travel if paddle is not None else 0.0
-    particles = build(scene, paddle_travel=travel)
+    particles = build(cfg.geometry, paddle_travel=travel)
     l0 = particles.l0
-    kn = lattice_constants(scene["physics.re_n"])
-    kl = lattice_constants(scene["physics.re_lap"])
-    cutoff = max(scene["physics.re_n"], scene["physics.re_lap"]) * l0
+    ph = cfg.physics
+    kn = lattice_constants(ph.re_n_l0)
+    kl = lattice_constants(ph.re_lap_l0)
     centre = particles.kind != Kind.DUMMY
     centre &= particles.kind != Kind.MOVING_DUMMY
     bounds = particles.bounds
     if paddle is not None:
         x_min, z_min, x_max, z_max = bounds
         bounds = (x_min - travel, z_min, x_max, z_max)
-    plan = make_plan(cutoff, scene["solver.skin"] * l0, bounds, centre,
-                     scene["solver.capacity_multiplier"])
+    plan = make_plan(ph.cutoff, cfg.solver.skin, bounds, centre,
+                     cfg.solver.capacity_multiplier)
     particles = Particles(position=particles.position, kind=particles.kind, l0=l0,
                           length=particles.length, bounds=bounds)
-    dt = scene["time.dt"]
-    if scene.has_gauges or scene.has_probes:
-        sample_every = max(1, int(round(scene["gauges.interval"] / dt)))
-    elif scene["output.frame_interval"] > 0:
-        sample_every = max(1, int(round(scene["output.frame_interval"] / dt)))
-    else:
-        sample_every = scene["solver.chunk_steps"]
     if paddle is not None and paddle.absorption is not None:
-        # The absorption gauge's reading at rest, computed as the step computes it.
+        # The absorption gauge's reading at rest, computed as the step computes it, from the
+        # particles the paddle's travel decided; the paddle is made again with it.
         fluid = particles.kind == Kind.FLUID
         raw0 = gauges_mod.column_mass(jnp.asarray(particles.position, dtype),
                                       jnp.asarray(fluid), jnp.asarray([paddle.absorption.x],
                                                                       dtype),
                                       l0, paddle.absorption.width)[0]
-        paddle = dataclasses.replace(paddle, absorption=dataclasses.replace(
-            paddle.absorption, reading0=float(raw0)))
-    return Model(scene=scene, particles=particles, plan=plan, dtype=dtype, dt=dt,
-                 sample_every=sample_every, n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
-                 lap_coef_lap=kl.lap_coef / l0**2,
+        paddle = make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt, reading0=float(raw0))
+    return Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
+                 n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count, lap_coef_lap=kl.lap_coef / l0**2,
                  paddle=paddle)

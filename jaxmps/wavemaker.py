@@ -42,7 +42,7 @@ import numpy as np
 from jax import Array
 
 from jaxmps import wavetheory
-from jaxmps.scene import Scene
+from jaxmps.config import WaveConfig, WavemakerConfig
 
 __all__ = ["ActiveAbsorption", "Paddle", "make_paddle"]
 
@@ -252,24 +252,23 @@ def absorption_constants(case: wavetheory.WaveCase, x: float, width: float, amp1
         ramp_in=2.0 * case.period, reading0=float(reading0))
 
 
-def make_paddle(scene: Scene) -> Paddle:
-    """Paddle of a flume scene from its wave keys (theoretical stroke at gain 1). With
-    ``wavemaker.absorption`` the absorption's ``reading0`` is 0 here: the model fills it in
-    from the particles at rest."""
-    case = wavetheory.describe(scene["wave.height"], scene["wave.period"], scene.water_depth,
-                               g=scene["physics.g"])
-    kind = scene["wavemaker.kind"]
-    ramp_time = float(scene["wave.ramp_periods"] * scene["wave.period"])
+def make_paddle(wave: WaveConfig, wavemaker: WavemakerConfig, dt: float,
+                reading0: float = 0.0) -> Paddle:
+    """Paddle of a flume from its typed wave and wavemaker values (theoretical stroke at gain 1;
+    ``wave.case`` is the theory at the simulated depth). With active absorption, ``reading0``
+    (m) is its gauge's raw reading at rest (the model computes it from the particles)."""
+    case = wave.case
+    kind = wavemaker.kind
+    ramp_time = wave.ramp_time
     if kind == "piston":
         amp1 = 0.5 * case.stroke_piston
-        amp2 = case.madsen_x2 if scene["wave.order"] == 2 else 0.0
+        amp2 = case.madsen_x2 if wave.order == 2 else 0.0
     else:
         amp1, amp2 = 0.5 * wavetheory.flap_stroke(case), 0.0
     absorption = None
-    if scene["wavemaker.absorption"]:
-        absorption = absorption_constants(
-            case, scene["wavemaker.absorption_x"],
-            scene["gauges.width"] * scene["particles.spacing"], amp1, ramp_time,
-            scene["time.dt"])
+    if wavemaker.absorption:
+        absorption = absorption_constants(case, wavemaker.absorption_x,
+                                          wavemaker.absorption_width, amp1, ramp_time, dt,
+                                          reading0)
     return Paddle(kind=kind, omega=float(case.omega), amp1=float(amp1), amp2=float(amp2),
-                  ramp_time=ramp_time, depth=float(scene.water_depth), absorption=absorption)
+                  ramp_time=ramp_time, depth=float(case.depth), absorption=absorption)

@@ -23,7 +23,9 @@ def test_seed_scene_matches_the_seed():
     from jaxmps.geometry import build
     from jaxmps.wavemaker import make_paddle
 
-    assert build(s, make_paddle(s).max_travel).n <= 42236
+    cfg = s.compile()
+    travel = make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt).max_travel
+    assert build(cfg.geometry, travel).n <= 42236
 
 
 def test_adjoint_tolerance_follows_the_cg_tolerance_unless_given():

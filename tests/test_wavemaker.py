@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from jaxmps import load_scene, wavetheory
-from jaxmps.wavemaker import make_paddle
+from jaxmps.wavemaker import make_paddle as _make_paddle
+
+
+def make_paddle(scene):
+    cfg = scene.compile()
+    return _make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt)
 
 
 def paddles():

@@ -1,0 +1,310 @@
+"""Config: a resolved scene compiled once into frozen, typed values.
+
+Owns every value derived from a scene's keys (radii in metres, the simulated water depth, the one
+:class:`~jaxmps.wavetheory.WaveCase` at that depth, the sampling schedule, the derived skin in
+metres); must not touch JAX or run physics (numpy and wave theory only). Every module below the
+scene layer takes these typed values; none indexes a scene by string. ``Scene.compile()`` returns
+the :class:`Config` (cached on the scene).
+
+A component a scene does not have is ``None`` (a tank has no ``wave``, ``wavemaker`` or
+``absorber``; a scene without gauges has ``gauges = None``), so a step built from the config
+never traces it.
+
+Coordinates: x = 0 at the inner face of the left wall (the paddle's mean face in a flume), z = 0
+at the bed; SI units throughout.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from jaxmps import wavetheory
+
+if TYPE_CHECKING:
+    from jaxmps.scene import Scene
+
+__all__ = [
+    "AbsorberConfig",
+    "Config",
+    "GaugesConfig",
+    "GeometryConfig",
+    "OutputConfig",
+    "PhysicsConfig",
+    "ProbesConfig",
+    "SolverConfig",
+    "TimeConfig",
+    "WaveConfig",
+    "WavemakerConfig",
+    "compile_scene",
+]
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Fluid constants and model choices. Radii in metres (``*_l0``: in spacings)."""
+
+    # fluid
+    rho: float  # kg/m^3
+    g: float  # m/s^2, along -z
+    nu: float  # m^2/s
+    c: float  # m/s, numerical sound speed
+    delta: float  # -, default of Params.delta
+    # radii
+    re_n: float  # m
+    re_lap: float  # m
+    re_n_l0: float
+    re_lap_l0: float
+    source_radius: str  # 're_n' or 're_lap'
+    # model choices (names of the registries in jaxmps.models)
+    gradient_reference: str
+    surface_test: str
+    ppe_source: str
+    laplacian: str
+    av_form: str
+    # switches and constants
+    av_approaching_only: bool
+    av_walls: bool
+    B: float  # 1/s at dt = 1 ms (see source_scaling)
+    Gamma: float  # 1/s^2 at dt = 1 ms
+    source_scaling: str
+    beta: float
+    count_ratio: float
+    clamp_negative: bool
+    gradient_correction: bool
+    det_min: float
+    collision: bool
+    collision_distance: float  # m
+    restitution: float
+
+    @property
+    def re_source(self) -> float:
+        """Radius (m) of the number density in the PPE source."""
+        return self.re_lap if self.source_radius == "re_lap" else self.re_n
+
+    @property
+    def cutoff(self) -> float:
+        """The neighbour list's cut-off (m): the largest radius."""
+        return max(self.re_n, self.re_lap)
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Pressure solve, neighbour list and chunking. ``skin`` in metres (derived when 0)."""
+
+    dtype: str  # 'float32' or 'float64'
+    cg_tol: float
+    cg_maxiter: int
+    adjoint_tol: float
+    adjoint_symmetric: bool
+    warm_start: str
+    nonconverged: str  # 'warn' or 'error'
+    skin: float  # m
+    capacity_multiplier: float
+    chunk_steps: int
+
+
+@dataclass(frozen=True)
+class TimeConfig:
+    """Time stepping and the sampling schedule.
+
+    ``sample_every`` steps lie between two gauge/probe samples (or frames, or chunks, for a
+    scene with neither); ``n_samples`` samples cover ``duration``; ``chunk_samples`` samples
+    make one chunk of the driver (one frame interval when frames are saved).
+    """
+
+    duration: float  # s
+    dt: float  # s
+    n_steps: int
+    sample_every: int
+    n_samples: int
+    chunk_samples: int
+    frames_chunk_samples: int  # chunk length in samples when frames are written
+
+    @property
+    def sample_interval(self) -> float:
+        """Time between samples (s): ``sample_every`` steps."""
+        return self.sample_every * self.dt
+
+
+@dataclass(frozen=True)
+class GeometryConfig:
+    """The domain. ``length`` is the inner length as simulated (whole spacings), ``depth`` the
+    simulated still-water depth (whole rows; for a dam break the column height)."""
+
+    type: str  # 'tank', 'dam_break' or 'flume'
+    l0: float  # m
+    wall_layers: int
+    dummy_layers: int
+    length: float  # m, whole spacings
+    wall_height: float  # m
+    depth: float  # m, whole rows
+    nominal_length: float  # m, as given
+    nominal_depth: float  # m, as given
+    dam_width: float | None = None  # m
+
+
+@dataclass(frozen=True)
+class WaveConfig:
+    """The target regular wave; ``case`` is its theory at the simulated depth."""
+
+    height: float  # m
+    period: float  # s
+    order: int  # 1 or 2
+    ramp_periods: float
+    case: wavetheory.WaveCase
+
+    @property
+    def ramp_time(self) -> float:
+        """Duration of the paddle's raised-cosine ramp (s)."""
+        return float(self.ramp_periods * self.period)
+
+
+@dataclass(frozen=True)
+class WavemakerConfig:
+    """The paddle: ``kind`` 'piston' or 'flap'; active absorption's gauge at ``absorption_x``
+    (m from the paddle's mean face) with kernel half-width ``absorption_width`` (m)."""
+
+    kind: str
+    absorption: bool
+    absorption_x: float
+    absorption_width: float
+
+
+@dataclass(frozen=True)
+class AbsorberConfig:
+    """The far-end absorber (``kind`` 'damping' or 'relaxation'); length m, strength 1/s."""
+
+    kind: str
+    length: float
+    strength: float
+
+
+@dataclass(frozen=True)
+class GaugesConfig:
+    """Free-surface gauges at ``x`` (m), sampled every ``interval`` s, kernel half-width
+    ``width`` (m)."""
+
+    x: tuple[float, ...]
+    interval: float
+    width: float
+
+
+@dataclass(frozen=True)
+class ProbesConfig:
+    """Pressure probes at ``points`` ((x, z) m)."""
+
+    points: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """Frames every ``frame_interval`` s (0: none)."""
+
+    frame_interval: float
+
+
+@dataclass(frozen=True)
+class Config:
+    """A compiled scene: typed sections, derived values filled in once."""
+
+    name: str
+    type: str
+    physics: PhysicsConfig
+    solver: SolverConfig
+    time: TimeConfig
+    geometry: GeometryConfig
+    output: OutputConfig
+    wave: WaveConfig | None = None
+    wavemaker: WavemakerConfig | None = None
+    absorber: AbsorberConfig | None = None
+    gauges: GaugesConfig | None = None
+    probes: ProbesConfig | None = None
+
+    @property
+    def l0(self) -> float:
+        return self.geometry.l0
+
+
+def _schedule(v, has_samples: bool) -> TimeConfig:
+    dt = v["time.dt"]
+    if has_samples:
+        sample_every = max(1, int(round(v["gauges.interval"] / dt)))
+    elif v["output.frame_interval"] > 0:
+        sample_every = max(1, int(round(v["output.frame_interval"] / dt)))
+    else:
+        sample_every = v["solver.chunk_steps"]
+    fi = v["output.frame_interval"]
+    frames_chunk = max(1, int(round(fi / (sample_every * dt)))) if fi > 0 else 0
+    return TimeConfig(
+        duration=v["time.duration"], dt=dt,
+        n_steps=int(round(v["time.duration"] / dt)),
+        sample_every=sample_every,
+        n_samples=max(1, int(round(v["time.duration"] / (sample_every * dt)))),
+        chunk_samples=max(1, int(math.ceil(v["solver.chunk_steps"] / sample_every))),
+        frames_chunk_samples=frames_chunk)
+
+
+def compile_scene(scene: Scene) -> Config:
+    """The typed :class:`Config` of a resolved ``scene`` (use ``scene.compile()``)."""
+    v = scene.values
+    t = v["type"]
+    l0 = v["particles.spacing"]
+    physics = PhysicsConfig(
+        rho=v["physics.rho"], g=v["physics.g"], nu=v["physics.nu"], c=v["physics.c"],
+        delta=v["physics.delta"],
+        re_n=v["physics.re_n"] * l0, re_lap=v["physics.re_lap"] * l0,
+        re_n_l0=v["physics.re_n"], re_lap_l0=v["physics.re_lap"],
+        source_radius=v["physics.source_radius"],
+        gradient_reference=v["physics.gradient_reference"],
+        surface_test=v["physics.surface_test"], ppe_source=v["physics.ppe_source"],
+        laplacian=v["physics.laplacian"], av_form=v["physics.av_form"],
+        av_approaching_only=v["physics.av_approaching_only"], av_walls=v["physics.av_walls"],
+        B=v["physics.B"], Gamma=v["physics.Gamma"], source_scaling=v["physics.source_scaling"],
+        beta=v["physics.beta"], count_ratio=v["physics.count_ratio"],
+        clamp_negative=v["physics.clamp_negative"],
+        gradient_correction=v["physics.gradient_correction"], det_min=v["physics.det_min"],
+        collision=v["physics.collision"],
+        collision_distance=v["physics.collision_distance"] * l0,
+        restitution=v["physics.restitution"])
+    solver = SolverConfig(
+        dtype=v["solver.dtype"], cg_tol=v["solver.cg_tol"], cg_maxiter=v["solver.cg_maxiter"],
+        adjoint_tol=v["solver.adjoint_tol"], adjoint_symmetric=v["solver.adjoint_symmetric"],
+        warm_start=v["solver.warm_start"], nonconverged=v["solver.nonconverged"],
+        skin=v["solver.skin"] * l0, capacity_multiplier=v["solver.capacity_multiplier"],
+        chunk_steps=v["solver.chunk_steps"])
+    if t == "flume":
+        length, wall_height, depth = v["flume.length"], v["flume.height"], v["flume.depth"]
+    else:
+        length, wall_height = v["tank.length"], v["tank.height"]
+        depth = v["tank.depth"] if t == "tank" else v["dam.height"]
+    geometry = GeometryConfig(
+        type=t, l0=l0, wall_layers=v["particles.wall_layers"],
+        dummy_layers=v["particles.dummy_layers"],
+        length=int(round(length / l0)) * l0, wall_height=wall_height,
+        depth=round(depth / l0) * l0, nominal_length=length, nominal_depth=depth,
+        dam_width=v["dam.width"] if t == "dam_break" else None)
+    gauges = (GaugesConfig(x=tuple(v["gauges.x"]), interval=v["gauges.interval"],
+                           width=v["gauges.width"] * l0) if v["gauges.x"] else None)
+    probes = (ProbesConfig(points=tuple((float(p[0]), float(p[1]))
+                                        for p in v["probes.points"]))
+              if v["probes.points"] else None)
+    wave = wavemaker = absorber = None
+    if t == "flume":
+        case = wavetheory.describe(v["wave.height"], v["wave.period"], geometry.depth,
+                                   g=v["physics.g"])
+        wave = WaveConfig(height=v["wave.height"], period=v["wave.period"],
+                          order=v["wave.order"], ramp_periods=v["wave.ramp_periods"], case=case)
+        wavemaker = WavemakerConfig(kind=v["wavemaker.kind"],
+                                    absorption=v["wavemaker.absorption"],
+                                    absorption_x=v["wavemaker.absorption_x"],
+                                    absorption_width=v["gauges.width"] * l0)
+        if v["absorber.kind"] != "none":
+            absorber = AbsorberConfig(kind=v["absorber.kind"], length=v["absorber.length"],
+                                      strength=v["absorber.strength"])
+    return Config(name=v["name"], type=t, physics=physics, solver=solver,
+                  time=_schedule(v, gauges is not None or probes is not None),
+                  geometry=geometry, output=OutputConfig(v["output.frame_interval"]),
+                  wave=wave, wavemaker=wavemaker, absorber=absorber, gauges=gauges,
+                  probes=probes)
