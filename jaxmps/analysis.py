@@ -12,25 +12,34 @@ from __future__ import annotations
 import numpy as np
 
 from jaxmps import metrics, wavetheory
+from jaxmps.config import Config
 from jaxmps.scene import Scene
 
 __all__ = ["wave_case", "theory_elevation", "window", "score_gauges"]
 
 
-def wave_case(scene: Scene) -> wavetheory.WaveCase:
-    """Target wave at the simulated depth (whole particle rows, ``Scene.water_depth``)."""
-    return wavetheory.describe(scene["wave.height"], scene["wave.period"], scene.water_depth,
-                               g=scene["physics.g"])
+def _config(scene: Scene | Config) -> Config:
+    cfg = scene if isinstance(scene, Config) else scene.compile()
+    if cfg.wave is None:
+        raise ValueError(f"type: {cfg.type!r}: wave analysis needs a 'flume' scene")
+    return cfg
 
 
-def theory_elevation(scene: Scene, x: float, t: np.ndarray) -> np.ndarray:
+def wave_case(scene: Scene | Config) -> wavetheory.WaveCase:
+    """Target wave at the simulated depth (whole particle rows): ``Config.wave.case``."""
+    return _config(scene).wave.case
+
+
+def theory_elevation(scene: Scene | Config, x: float, t: np.ndarray) -> np.ndarray:
     """Target elevation (m) at x: second-order Stokes (order 2) or linear (order 1)."""
-    return wavetheory.stokes2_elevation(x, t, wave_case(scene), order=scene["wave.order"])
+    cfg = _config(scene)
+    return wavetheory.stokes2_elevation(x, t, cfg.wave.case, order=cfg.wave.order)
 
 
-def window(scene: Scene, x: float, t_end: float) -> tuple[float, float]:
-    case = wave_case(scene)
-    t0 = scene["wave.ramp_periods"] * case.period + x / case.cg + 2.0 * case.period
+def window(scene: Scene | Config, x: float, t_end: float) -> tuple[float, float]:
+    """The comparison window (s) at gauge x (m) of a record ending at ``t_end``."""
+    wave = _config(scene).wave
+    t0 = wave.ramp_periods * wave.case.period + x / wave.case.cg + 2.0 * wave.case.period
     return float(t0), float(t_end)
 
 
@@ -39,8 +48,10 @@ def score_gauges(scene: Scene, t: np.ndarray, eta: np.ndarray) -> list[dict]:
     and the same R/RMSE after fitting the phase. ``phase_lag_s`` is the shift d (s) for which
     theory(t - d) fits best: negative when the simulated wave arrives early (runs ahead)."""
     out = []
-    case = wave_case(scene)
-    for g, x in enumerate(scene["gauges.x"]):
+    cfg = _config(scene)
+    case = cfg.wave.case
+    height = cfg.wave.height
+    for g, x in enumerate(cfg.gauges.x if cfg.gauges is not None else ()):
         t0, t1 = window(scene, x, float(t[-1]))
         mask = metrics.window_mask(t, t0, t1) if t1 >= t0 else np.zeros(len(t), bool)
         if mask.sum() < 4 or t1 - t0 < case.period:
@@ -56,7 +67,7 @@ def score_gauges(scene: Scene, t: np.ndarray, eta: np.ndarray) -> list[dict]:
         ref_fit = theory_elevation(scene, x, t - best)
         out.append({
             "x": x, "window": [t0, t1], "R": s["R"], "RMSE": s["RMSE"], "height": s["height"],
-            "height_error": (s["height"] - scene["wave.height"]) / scene["wave.height"],
+            "height_error": (s["height"] - height) / height,
             "R_phase_fitted": metrics.pearson_r(eta[mask, g], ref_fit[mask]),
             "RMSE_phase_fitted": metrics.rmse(eta[mask, g], ref_fit[mask]),
             "phase_lag_s": float(best),

@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from jaxmps.config import Config
 from jaxmps.io import open_read, valid_lengths
-from jaxmps.scene import Scene, from_toml
+from jaxmps.scene import from_toml
 
 __all__ = ["martin_moyce_front", "plot_file", "surge_front"]
 
@@ -41,8 +42,8 @@ def surge_front(position: np.ndarray, fluid: np.ndarray) -> np.ndarray:
     return x[:, -min(3, x.shape[1])]
 
 
-def _is_martin_moyce(scene: Scene) -> bool:
-    return abs(scene["dam.height"] / scene["dam.width"] - 2.0) < 0.02
+def _is_martin_moyce(cfg: Config) -> bool:
+    return abs(cfg.geometry.nominal_depth / cfg.geometry.dam_width - 2.0) < 0.02
 
 
 def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
@@ -62,6 +63,7 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
         if "scene" not in f.attrs:
             raise KeyError("not a jaxmps run file (no scene attribute)")
         scene = from_toml(f.attrs["scene"])
+        cfg = scene.compile()
         n = valid_lengths(f)
         kind = f["particles/kind"][:]
         fluid = kind == 0
@@ -93,11 +95,10 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
             for g, x in enumerate(xg):
                 line, = ax.plot(tg, eta[:, g], lw=1, label=f"x = {x:g} m")
                 if scene.type == "flume":
-                    from jaxmps.analysis import theory_elevation, wave_case
+                    from jaxmps.analysis import theory_elevation
 
                     # The theory is the steady wave train: drawn once its front has arrived.
-                    arrive = (scene["wave.ramp_periods"] * scene["wave.period"]
-                              + float(x) / wave_case(scene).cg)
+                    arrive = cfg.wave.ramp_time + float(x) / cfg.wave.case.cg
                     ref = np.where(tg >= arrive, theory_elevation(scene, float(x), tg), np.nan)
                     ax.plot(tg, ref, "--", lw=0.8, color=line.get_color())
             ax.set_xlabel("t (s)")
@@ -108,11 +109,11 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
             ax.legend(fontsize=7, ncol=4)
         elif panel == "probes":
             pts, tp, p = probes
-            rho_g = scene["physics.rho"] * scene["physics.g"]
+            rho_g = cfg.physics.rho * cfg.physics.g
             for j, (x, z) in enumerate(pts):
                 line, = ax.plot(tp, p[:, j], lw=1, label=f"({x:g}, {z:g}) m")
                 if scene.type == "tank":
-                    ax.axhline(rho_g * max(scene.water_depth - z, 0.0), ls="--", lw=0.8,
+                    ax.axhline(rho_g * max(cfg.geometry.depth - z, 0.0), ls="--", lw=0.8,
                                color=line.get_color())
             ax.set_xlabel("t (s)")
             ax.set_ylabel("pressure (Pa)")
@@ -120,13 +121,13 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
             ax.set_title(f"{scene.name}: {what}")
             ax.legend(fontsize=7, ncol=4)
         elif panel == "front":
-            a = scene["dam.width"]
+            a = cfg.geometry.dam_width
             t, xf = front
-            ax.plot(t * np.sqrt(2 * scene["physics.g"] / a), xf / a, "b-", lw=1.2,
+            ax.plot(t * np.sqrt(2 * cfg.physics.g / a), xf / a, "b-", lw=1.2,
                     label="jaxmps (MPS)")
-            if _is_martin_moyce(scene):
+            if _is_martin_moyce(cfg):
                 T, Z = martin_moyce_front()
-                near = T <= 1.1 * t[-1] * np.sqrt(2 * scene["physics.g"] / a) + 0.2
+                near = T <= 1.1 * t[-1] * np.sqrt(2 * cfg.physics.g / a) + 0.2
                 ax.plot(T[near], Z[near], "ko", ms=3, label="Martin & Moyce (1952)")
             ax.set_xlabel("T = t sqrt(2 g / a)")
             ax.set_ylabel("Z = x_front / a")
@@ -136,7 +137,8 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
             ax.scatter(pos[~fluid, 0], pos[~fluid, 1], s=1, c="0.6")
             sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=2, c=pr[fluid], cmap="viridis")
             fig.colorbar(sc, ax=ax, label="pressure (Pa)")
-            ax.set_aspect("equal" if scene.inner_length < 4 * scene.wall_height else "auto")
+            ax.set_aspect("equal" if cfg.geometry.nominal_length < 4 * cfg.geometry.wall_height
+                          else "auto")
             ax.set_xlabel("x (m)")
             ax.set_ylabel("z (m)")
             ax.set_title(f"{scene.name}: particles at t = {float(t_frames[-1]):.3f} s")

@@ -34,7 +34,11 @@ from jax import Array, lax
 
 from jaxmps.operators import gather
 
-__all__ = ["PPEOperator", "make_operator", "source", "cg_solve", "CGInfo"]
+__all__ = ["PPEOperator", "make_operator", "source", "cg_solve", "CGInfo", "SolverWarning"]
+
+
+class SolverWarning(UserWarning):
+    """A pressure solve stopped at ``solver.cg_maxiter`` above ``solver.cg_tol``."""
 
 
 class PPEOperator(NamedTuple):

@@ -21,7 +21,6 @@ the values the command line writes to ``/gauges/eta`` after its first row (t = 0
 from __future__ import annotations
 
 import warnings
-from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any, NamedTuple, TypeVar
 
@@ -30,9 +29,10 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
+from jaxmps.pressure import SolverWarning
 from jaxmps.scene import Scene
 from jaxmps.state import Params
-from jaxmps.step import Model, default_params, make_model
+from jaxmps.step import Model, default_params, model_for, static_key
 from jaxmps.trajectory import Adjoint, Checkpointed, Truncated, trajectory
 
 __all__ = ["make_rollout", "rollout", "RolloutInfo", "RolloutOverflowError",
@@ -59,32 +59,6 @@ class RolloutInfo(NamedTuple):
     cg_max_residual: Array
     n_bad: Array
     overflow: Array
-
-
-_MODELS: OrderedDict[str, Model] = OrderedDict()
-_MODELS_KEPT = 8
-
-
-def _static_key(scene: Scene) -> str:
-    """The compiled model's key: the scene without its duration and name (neither is part of
-    the model), and whether 64-bit JAX is on."""
-    static = {k: v for k, v in scene.values.items() if k not in ("time.duration", "name")}
-    from jaxmps.scene import to_toml
-
-    return to_toml(static) + f"x64={bool(jax.config.jax_enable_x64)}"
-
-
-def model_for(scene: Scene) -> Model:
-    """The compiled :class:`~jaxmps.step.Model` of ``scene``, shared by every driver (the last
-    few are kept)."""
-    key = _static_key(scene)
-    m = _MODELS.pop(key, None)
-    if m is None:
-        m = make_model(scene)
-    _MODELS[key] = m
-    while len(_MODELS) > _MODELS_KEPT:
-        _MODELS.popitem(last=False)
-    return m
 
 
 _cached_model = model_for  # the name the experiments used
@@ -130,8 +104,6 @@ def _report_solver(count, residual, mode: str, maxiter: int, tol: float) -> None
            f"{float(np.max(residual)):.3g})")
     if mode == "error":
         raise SolverNotConvergedError(msg + " (solver.nonconverged = 'error')")
-    from jaxmps.simulate import SolverWarning  # the warning class only; no driver is run
-
     warnings.warn(msg + "; raise solver.cg_maxiter", SolverWarning, stacklevel=2)
 
 
@@ -168,15 +140,17 @@ def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
     step, sample = m.make_step(), m.make_sample()
     se = m.sample_every
     if n_samples is None:
-        n_samples = max(1, int(round(cfg.time.duration / (se * m.dt))))
-    pos0 = jnp.asarray(m.particles.position, m.dtype)
-    nbrs0 = m.plan.allocate(pos0)
+        # The model is shared across durations: the duration is the scene's own.
+        n_samples = max(1, int(round(scene.compile().time.duration / (se * m.dt))))
     k = int(capacity)
-    extra = k - nbrs0.max_occupancy
-    if extra < 0:
-        nbrs0 = nbrs0.set(idx=nbrs0.idx[:, :k], max_occupancy=k)
-    else:
-        nbrs0 = m.plan.allocate(pos0, extra_capacity=extra)
+    with jax.ensure_compile_time_eval():  # allocation is not traceable; also inside a trace
+        pos0 = jnp.asarray(m.particles.position, m.dtype)
+        nbrs0 = m.plan.allocate(pos0)
+        extra = k - nbrs0.max_occupancy
+        if extra < 0:
+            nbrs0 = nbrs0.set(idx=nbrs0.idx[:, :k], max_occupancy=k)
+        else:
+            nbrs0 = m.plan.allocate(pos0, extra_capacity=extra)
     run_traj = trajectory(step, lambda s: sample(s)["gauges"], n_samples, se, adjoint)
     mode, maxiter, tol = cfg.solver.nonconverged, cfg.solver.cg_maxiter, cfg.solver.cg_tol
 
@@ -212,18 +186,18 @@ def size_capacity(scene: Scene, params: Params | None = None, margin: float = 1.
     :func:`with_capacity` until it does not overflow, times ``margin``. Cached per scene and
     parameter values."""
     m = model_for(scene)
-    if params is None or _is_traced(params):
-        params = default_params(m.config, m.dtype)
-    leaves = [np.asarray(x) for x in jax.tree_util.tree_leaves(params)]
-    key = (_static_key(scene) + f"T={m.config.time.duration!r}",
-           b"".join(x.tobytes() for x in leaves))
-    if key not in _CAPACITIES:
-        with jax.ensure_compile_time_eval():
+    with jax.ensure_compile_time_eval():  # concrete values even when called inside a trace
+        if params is None or _is_traced(params):
+            params = default_params(m.config, m.dtype)
+        leaves = [np.asarray(x) for x in jax.tree_util.tree_leaves(params)]
+        key = (static_key(scene) + f"T={scene.compile().time.duration!r}",
+               b"".join(x.tobytes() for x in leaves))
+        if key not in _CAPACITIES:
             start = m.plan.allocate(jnp.asarray(m.particles.position, m.dtype)).max_occupancy
             _, cap = with_capacity(
                 lambda c: jax.jit(make_rollout(scene, c, model=m, adjoint=Checkpointed()))(
                     params), start, retries=6)
-        _CAPACITIES[key] = int(cap * margin) + 2
+            _CAPACITIES[key] = int(cap * margin) + 2
     return _CAPACITIES[key]
 
 

@@ -36,9 +36,10 @@ import numpy as np
 from jax_md import partition
 
 from jaxmps.io import STATE_FIELDS, Checkpoint
-from jaxmps.scene import Scene, from_toml, to_toml
+from jaxmps.pressure import SolverWarning
+from jaxmps.scene import Scene, from_toml
 from jaxmps.state import Params, State
-from jaxmps.step import Model, default_params, make_model
+from jaxmps.step import Model, default_params, model_for, static_key
 from jaxmps.trajectory import trajectory
 
 __all__ = ["SimulationError", "SolverWarning", "RunResult", "Runner", "resume", "runner_for",
@@ -48,10 +49,6 @@ __all__ = ["SimulationError", "SolverWarning", "RunResult", "Runner", "resume", 
 class SimulationError(RuntimeError):
     """A run that went wrong (non-finite values, escaped particles, repeated overflow, a CG
     solve that did not converge with ``solver.nonconverged = 'error'``)."""
-
-
-class SolverWarning(UserWarning):
-    """A pressure solve stopped at ``solver.cg_maxiter`` above ``solver.cg_tol``."""
 
 
 @dataclass
@@ -84,8 +81,11 @@ class Runner:
     """A compiled scene: reuse it for several runs of the same scene (tests, batches)."""
 
     def __init__(self, scene: Scene | Model):
-        self.model = scene if isinstance(scene, Model) else make_model(scene)
-        self.scene = self.model.scene
+        self.model = scene if isinstance(scene, Model) else model_for(scene)
+        # The model is shared by scenes that differ only in duration and name: those come
+        # from this runner's own scene.
+        self.scene = scene.scene if isinstance(scene, Model) else scene
+        self.config = self.scene.compile()
         m = self.model
         self._chunk = jax.jit(partial(_chunk, m.make_step(), m.make_sample()),
                               static_argnames=("n_samples", "inner_steps"))
@@ -153,7 +153,7 @@ class Runner:
         fraction and cg_iterations (the chunk's mean).
         """
         m = self.model
-        cfg = m.config
+        cfg = self.config
         if resume is not None:
             state = State(**{k: jnp.asarray(v) for k, v in resume.state.items()})
             if state.position.shape != (m.n, 2) or state.position.dtype != m.dtype:
@@ -321,7 +321,7 @@ class Runner:
             frames=frames, cg_nonconverged=nonconverged)
 
 
-_RUNNERS: OrderedDict[tuple[str, bool], Runner] = OrderedDict()
+_RUNNERS: OrderedDict[str, Runner] = OrderedDict()
 _RUNNERS_KEPT = 4
 
 
@@ -331,8 +331,7 @@ def runner_for(scene: Scene) -> Runner:
     Scenes that differ only in ``time.duration`` or ``name`` share one (neither is part of the
     compiled model; pass ``duration`` to :meth:`Runner.run`). The last few are kept.
     """
-    static = {k: v for k, v in scene.values.items() if k not in ("time.duration", "name")}
-    key = (to_toml(static), bool(jax.config.jax_enable_x64))
+    key = static_key(scene)
     runner = _RUNNERS.pop(key, None)
     if runner is None:
         runner = Runner(scene)
@@ -354,7 +353,7 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
 
     runner = runner_for(scene)
     m = runner.model
-    cfg = m.config
+    cfg = scene.compile()
     params = params if params is not None else default_params(cfg, m.dtype)
     writer = None
     if out is not None:

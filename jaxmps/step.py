@@ -27,6 +27,7 @@ Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the 
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -49,7 +50,7 @@ from jaxmps.scene import Scene
 from jaxmps.state import Diagnostics, Params, State
 from jaxmps.wavemaker import Paddle, make_paddle
 
-__all__ = ["Model", "make_model", "default_params", "dtype_of"]
+__all__ = ["Model", "make_model", "model_for", "static_key", "default_params", "dtype_of"]
 
 
 def _config(scene: Scene | Config) -> Config:
@@ -489,3 +490,29 @@ def make_model(scene: Scene) -> Model:
     return Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
                  n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count, lap_coef_lap=kl.lap_coef / l0**2,
                  paddle=paddle)
+
+
+_MODELS: OrderedDict[str, Model] = OrderedDict()
+_MODELS_KEPT = 8
+
+
+def static_key(scene: Scene) -> str:
+    """The compiled model's cache key: the scene without its duration and name (neither is
+    part of the model), and whether 64-bit JAX is on."""
+    from jaxmps.scene import to_toml
+
+    static = {k: v for k, v in scene.values.items() if k not in ("time.duration", "name")}
+    return to_toml(static) + f"x64={bool(jax.config.jax_enable_x64)}"
+
+
+def model_for(scene: Scene) -> Model:
+    """The compiled :class:`Model` of ``scene``, shared by every driver (the one compile cache
+    of models; the last few are kept)."""
+    key = static_key(scene)
+    m = _MODELS.pop(key, None)
+    if m is None:
+        m = make_model(scene)
+    _MODELS[key] = m
+    while len(_MODELS) > _MODELS_KEPT:
+        _MODELS.popitem(last=False)
+    return m
