@@ -17,7 +17,13 @@ def test_seed_scene_matches_the_seed():
     s = load_scene("stokes2")
     assert (s["flume.length"], s["flume.depth"], s["wave.height"], s["wave.period"]) == (
         15.0, 0.64, 0.15, 2.0)
-    assert s["time.dt"] == 0.001 and s["wave.order"] == 2 and s["wavemaker.kind"] == "piston"
+    # Recommended settings ship in the scene; the seed's literal ones in stokes2_seed_literal.
+    assert s["time.dt"] == 0.002 and s["physics.c"] == 50.0
+    assert s["wave.order"] == 2 and s["wavemaker.kind"] == "piston"
+    lit = load_scene("stokes2_seed_literal")
+    assert lit["time.dt"] == 0.001 and lit["physics.c"] == 100.0
+    assert {k: v for k, v in lit.values.items() if k not in ("time.dt", "physics.c", "name")} \
+        == {k: v for k, v in s.values.items() if k not in ("time.dt", "physics.c", "name")}
     assert {2.0, 4.0, 6.0} <= set(s["gauges.x"])
     assert s["absorber.length"] == pytest.approx(4.471, abs=1e-3)  # one wavelength, derived
     from jaxmps.geometry import build
