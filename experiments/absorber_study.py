@@ -14,8 +14,8 @@ per absorber variant and reports, per variant:
 
 Variants are given as ``NAME:key=value,key=value`` (``--variant`` repeated); the default list
 sweeps ``absorber.strength`` and ``absorber.length`` of the damping zone and tries the
-relaxation zone. Writes experiments/results/NAME.json and NAME.png (Kr and x = 4 m height per
-block, per variant).
+relaxation zone. Writes experiments/results/absorber_study/NAME.json and NAME.png (Kr and x = 4 m
+height per block, per variant).
 
     python experiments/absorber_study.py [--set key=value ...] [--duration 40]
         [--variant NAME:key=value,...] [--name absorber_study]
@@ -27,7 +27,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
+from _common import save_figure, scene_parser, write_result  # noqa: E402
 from long_run import BLOCK_PERIODS, REFLECTION_GAUGES, block_heights, block_reflection  # noqa: E402,E501
 from stokes2_seed import reflection  # noqa: E402
 
@@ -112,7 +112,7 @@ def plot(rows: list[dict], name: str) -> None:
     a2.set_ylabel(f"H at x = 4 m per {BLOCK_PERIODS} periods (m)")
     a2.set_xlabel("block centre (s)")
     fig.tight_layout()
-    save_figure(fig, name)
+    save_figure("absorber_study", name, fig)
 
 
 def main() -> None:
@@ -127,10 +127,10 @@ def main() -> None:
     wavelength = wave_case(load_scene("stokes2", base)).L
     variants = [parse_variant(v, wavelength) for v in (args.variants or VARIANTS)]
     rows = [run_variant(n, {**base, **o}) for n, o in variants]
-    write_json(f"{args.name}.json", {
+    write_result("absorber_study", args.name, {
         "base_overrides": base, "wavelength_m": wavelength, "block_periods": BLOCK_PERIODS,
-        "reflection_gauges": list(REFLECTION_GAUGES), "machine": machine(),
-        "command": "python " + " ".join(sys.argv), "variants": rows})
+        "reflection_gauges": list(REFLECTION_GAUGES), "variants": rows},
+        scene={n: load_scene("stokes2", {**base, **o}) for n, o in variants})
     plot(rows, args.name)
 
 

@@ -7,7 +7,8 @@ paddle should keep sending the target wave and swallow what comes back. This is 
 validation DualSPHysics gives for its AWAS (a piston and a vertical wall). Both runs
 (coarse by default: l0 = 0.04 m, dt = 4 ms, c = 50 m/s), per block of 2 periods: the incident
 and reflected amplitudes by the three-gauge method at x = 6.0, 6.7, 7.5 m, the height at every
-gauge and the largest paddle correction |X_c|. Writes experiments/results/NAME.json and .png.
+gauge and the largest paddle correction |X_c|. Writes experiments/results/active_absorption/
+NAME.json and .png.
 
     python experiments/active_absorption.py [--set key=value ...] [--duration 40]
         [--name active_absorption]
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
+from _common import save_figure, scene_parser, write_result  # noqa: E402
 from long_run import REFLECTION_GAUGES, block_reflection  # noqa: E402
 
 from jaxmps import load_scene, metrics, simulate  # noqa: E402
@@ -79,7 +80,7 @@ def plot(rows: list[dict], name: str) -> None:
     a2.set_ylabel("max |X_c| (mm)")
     a2.set_xlabel("block centre (s)")
     fig.tight_layout()
-    save_figure(fig, name)
+    save_figure("active_absorption", name, fig)
 
 
 def main() -> None:
@@ -90,9 +91,12 @@ def main() -> None:
         raise SystemExit("--scene: this experiment runs the stokes2 scene only")
     over = {**BASE, **dict(parse_override(s) for s in args.sets), "time.duration": args.duration}
     rows = [run(over, True), run(over, False)]
-    write_json(f"{args.name}.json", {"overrides": over, "gauges": list(REFLECTION_GAUGES),
-                                     "block_periods": BLOCK_PERIODS, "machine": machine(),
-                                     "command": "python " + " ".join(sys.argv), "runs": rows})
+    write_result("active_absorption", args.name, {
+        "overrides": over, "gauges": list(REFLECTION_GAUGES), "block_periods": BLOCK_PERIODS,
+        "runs": rows},
+        scene={"with_absorption": load_scene("stokes2", {**over, "wavemaker.absorption": True}),
+               "without_absorption": load_scene("stokes2", {**over,
+                                                            "wavemaker.absorption": False})})
     plot(rows, args.name)
 
 

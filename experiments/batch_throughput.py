@@ -8,7 +8,7 @@ step). Also the number of rebuilds each way, the agreement of the batched gauges
 single runs, and (``--devices N``, a separate process with N forced host devices) the sharded
 batch. Each timing is the fastest of ``--repeat`` calls after a compile call.
 
-Writes experiments/results/batch_throughput.json.
+Writes experiments/results/batch_throughput/batch_throughput.json.
 
     python experiments/batch_throughput.py [--duration 1.0] [--devices 4]
 """
@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
@@ -135,7 +135,7 @@ def main() -> None:
     n = make_model(scene).n
     steps = int(round(args.duration / scene["time.dt"]))
     out = {
-        "scene": "small_flume", "duration_s": args.duration, "steps": steps, "particles": n,
+        "scene_name": "small_flume", "duration_s": args.duration, "steps": steps, "particles": n,
         "batch": 8, "stroke_gains": gains, "capacity": cap,
         "sequential_s": t_seq, "vmap_shared_rebuild_s": t_vmap, "vmap_plain_update_s": t_naive,
         "speedup_vmap_vs_sequential": t_seq / t_vmap,
@@ -145,7 +145,6 @@ def main() -> None:
         "rebuilds": {"batch_shared": shared, "members_alone": per_member,
                      "plain_update_under_vmap": naive_count},
         "max_diff_batched_vs_single_m": float(np.abs(batched - singles).max()),
-        "machine": machine(), "command": "python " + " ".join(sys.argv),
     }
     print(json.dumps({k: v for k, v in out.items() if k != "stroke_gains"}, indent=1,
                      default=float), flush=True)
@@ -159,7 +158,7 @@ def main() -> None:
         out["sharded"] = json.loads(res.stdout.strip().splitlines()[-1])
         out["sharded"]["note"] = ("forced host devices share the same 2 cores: this checks "
                                   "sharding, it cannot speed up")
-    write_json("batch_throughput.json", out)
+    write_result("batch_throughput", "batch_throughput", out, scene=scene)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Step benchmark: particle-steps/s, CG iterations per step and the time share of the
 neighbour update, the PPE and the other operators, for a still tank of about 5k, 20k and 40k
-particles in float32 and float64. Writes experiments/results/bench_step.json.
+particles in float32 and float64. Writes experiments/results/bench_step/NAME.json.
 
 Time shares are measured by difference on the same compiled scan length: the full step; the
 step with the CG capped at 0 iterations (the PPE's solve removed; its operator set-up stays in
@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.scene import resolve  # noqa: E402
@@ -140,8 +140,10 @@ def main() -> None:
             rows.append(r)
             print(f"{dt} N={r['particles']:6d}: {r['particle_steps_per_s']:.3g} particle-steps/s, "
                   f"CG {r['cg_iterations_mean']:.1f}, shares {r['share']}")
-    write_json(args.name, {"runs": rows, "machine": machine(),
-                           "command": "python " + " ".join(sys.argv)})
+    write_result("bench_step", args.name, {"runs": rows}, scene={
+        f"{r['dtype']}_{r['target']}": load_scene("hydrostatic", {**tank_for(r["target"]),
+                                                                 "solver.dtype": r["dtype"]})
+        for r in rows})
 
 
 if __name__ == "__main__":

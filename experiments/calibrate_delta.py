@@ -5,7 +5,7 @@ series (T, G); the calibration starts 2x off (delta = 0.01, and 0.0025 with --st
 delta to that series by the normalised least-squares misfit (jaxmps.calibrate.calibrate_delta:
 Gauss-Newton with the series' forward-mode derivative, a step that raises the misfit halved)
 until the Gauss-Newton step is below 0.1 % of delta. Writes
-experiments/results/calibrate_delta.json with the iteration history.
+experiments/results/calibrate_delta/calibrate_delta.json with the iteration history.
 
 Float64 with a tight CG tolerance over a 1 s horizon, because the misfit must be smooth in
 delta at the scale of the fit: measured on this scene (one-off probes; the same study as a
@@ -30,7 +30,7 @@ jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.calibrate import calibrate_delta  # noqa: E402
@@ -68,12 +68,12 @@ def main() -> None:
                      "within_5_percent": abs(fitted - args.true) <= 0.05 * args.true,
                      "converged": res.converged, "iterations": res.history[-1]["iteration"],
                      "wall_time_s": time.perf_counter() - t0, "history": res.history})
-    write_json("calibrate_delta.json", {
-        "scene": "small_flume", "duration_s": args.duration, "dtype": "float64",
+    write_result("calibrate_delta", "calibrate_delta", {
+        "scene_name": "small_flume", "duration_s": args.duration, "dtype": "float64",
         "cg_tol": 1e-12, "true_delta": args.true, "gauges_x": list(scene["gauges.x"]),
         "samples": int(reference.shape[0]), "particles": Runner(scene).model.n,
-        "runs": runs, "acceptance": "recover delta within 5 % starting 2x off",
-        "machine": machine(), "command": "python " + " ".join(sys.argv)})
+        "runs": runs, "acceptance": "recover delta within 5 % starting 2x off"},
+        scene=scene)
 
 
 if __name__ == "__main__":

@@ -6,9 +6,8 @@ optimiser iterations, then check the fitted gain with an independent forward run
 The residual is log H - log H_target in u = log stroke_gain, minimised by Gauss-Newton
 (jaxmps.calibrate.calibrate_stroke: the height's derivative in forward mode, truncated to the
 last 1 s by default; a step that raises the loss is halved). Every evaluation, rejected steps
-included, counts as an iteration. Writes experiments/results/calibrate_stroke.json with the
-iteration history (loss, stroke_gain, height, gradient, accepted, wall time) and
-calibrate_stroke.png.
+included, counts as an iteration. Writes experiments/results/calibrate_stroke/NAME.json with the
+iteration history (loss, stroke_gain, height, gradient, accepted, wall time) and NAME.png.
 
 ``--members K`` fits the mean height of an ensemble of K vmapped runs at gains spread over
 +-``--spread`` (relative, in log; default 0.05) about the fitted gain, because one run's height
@@ -35,17 +34,16 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, machine, write_json  # noqa: E402
+from _common import result_path, write_result  # noqa: E402
 
 from jaxmps import load_scene, metrics, wavetheory  # noqa: E402
 from jaxmps.analysis import window  # noqa: E402
 from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
-from jaxmps.calibrate import (  # noqa: E402
-    calibrate_stroke,
+from jaxmps.calibrate import calibrate_stroke, member_factors  # noqa: E402
+from jaxmps.estimators import (  # noqa: E402
     harmonic_height,
     height_window,
     incident_height,
-    member_factors,
     wave_height,
 )
 from jaxmps.scene import parse_override  # noqa: E402
@@ -122,7 +120,7 @@ def main() -> None:
         checks["ensemble"] = ensemble_check(scene, args, res, target, g)
     last = [r for r in res.history if r["accepted"]][-1]  # the fitted point
     out = {
-        "scene": "small_flume", "overrides": args.sets, "gauges_x": list(scene["gauges.x"]),
+        "scene_name": "small_flume", "overrides": args.sets, "gauges_x": list(scene["gauges.x"]),
         "gauge_x": args.gauge,
         "members": args.members, "spread": args.spread,
         "array": args.array if args.height == "incident" else None,
@@ -136,11 +134,10 @@ def main() -> None:
         "within_1_percent": abs(last["aux"]["height_error"]) <= 0.01
         and last["iteration"] <= 10,
         "driver_check": checks, "history": res.history, "capacity": res.capacity,
-        "wall_time_s": wall, "machine": machine(),
-        "command": "python " + " ".join(sys.argv),
+        "wall_time_s": wall,
     }
-    write_json(f"{args.name}.json", out)
-    plot(out, RESULTS / f"{args.name}.png")
+    write_result("calibrate_stroke", args.name, out, scene=scene)
+    plot(out, result_path("calibrate_stroke", args.name, ".png"))
 
 
 def ensemble_check(scene, args, res, target: float, g: int) -> dict:

@@ -7,9 +7,9 @@
 2. Lobovsky: tank 1.61 m, column 0.6 m x 0.3 m; water levels at H1-H4 (column-mass gauges,
    h/H at t sqrt(g/H) = 1..6) and the first pressure rise at the 3 mm right-wall sensor
    (first time the probe exceeds 0.1 rho g H), against t sqrt(g/H) = 2.44.
-Writes experiments/results/dam_break.json and dam_break_front.png. ``--sensitivity`` runs
-only the Martin & Moyce variants (resolution, the experiment's scale, artificial viscosity, wall
-friction) into dam_break_sensitivity.json.
+Writes experiments/results/dam_break/dam_break.json and dam_break_front.png. ``--sensitivity``
+runs only the Martin & Moyce variants (resolution, the experiment's scale, artificial viscosity,
+wall friction) into dam_break/dam_break_sensitivity.json.
 
     python experiments/dam_break.py [--mm-spacing 0.005] [--lob-spacing 0.01]
     python experiments/dam_break.py --sensitivity [VARIANT ...]
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, machine, write_json  # noqa: E402
+from _common import save_figure, write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.geometry import Kind  # noqa: E402
@@ -53,13 +53,17 @@ def front(frames, fluid, k: int = 3) -> tuple[np.ndarray, np.ndarray]:
     return t, xf
 
 
+def martin_moyce_scene(spacing: float, a: float, extra: dict | None = None):
+    return load_scene("dam_break", {"particles.spacing": spacing, "dam.width": a,
+                                    "dam.height": 2 * a, "tank.length": 5.5 * a,
+                                    "tank.height": 2.5 * a,
+                                    "time.duration": 3.4 / np.sqrt(2 * 9.807 / a),
+                                    "output.frame_interval": 0.005 * np.sqrt(a / 0.2),
+                                    **(extra or {})})
+
+
 def run_martin_moyce(spacing: float, a: float, extra: dict | None = None) -> dict:
-    scene = load_scene("dam_break", {"particles.spacing": spacing, "dam.width": a,
-                                     "dam.height": 2 * a, "tank.length": 5.5 * a,
-                                     "tank.height": 2.5 * a,
-                                     "time.duration": 3.4 / np.sqrt(2 * 9.807 / a),
-                                     "output.frame_interval": 0.005 * np.sqrt(a / 0.2),
-                                     **(extra or {})})
+    scene = martin_moyce_scene(spacing, a, extra)
     runner = Runner(scene)
     res = runner.run(keep_frames=True)
     fluid = runner.model.kind == Kind.FLUID
@@ -112,15 +116,22 @@ SENSITIVITY = {
 }
 
 
+def sensitivity_case(name: str) -> tuple[float, float, dict]:
+    """(spacing, a, extra overrides) of a SENSITIVITY variant."""
+    v = SENSITIVITY[name]
+    a, n = v.get("a", 0.2), v["n"]
+    extra = {"time.dt": 0.00025 * (40 / n) * np.sqrt(a / 0.2),
+             "physics.c": 100.0 * np.sqrt(a / 0.2), **v.get("extra", {})}
+    return a / n, a, extra
+
+
 def run_sensitivity(names: list[str]) -> dict:
     out = {}
     for name in names:
-        v = SENSITIVITY[name]
-        a, n = v.get("a", 0.2), v["n"]
-        extra = {"time.dt": 0.00025 * (40 / n) * np.sqrt(a / 0.2),
-                 "physics.c": 100.0 * np.sqrt(a / 0.2), **v.get("extra", {})}
+        spacing, a, extra = sensitivity_case(name)
+        n = SENSITIVITY[name]["n"]
         try:
-            r = run_martin_moyce(a / n, a, extra)
+            r = run_martin_moyce(spacing, a, extra)
         except SimulationError as err:
             out[name] = {"overrides": extra, "error": str(err)}
             print(f"{name}: stopped: {err}", flush=True)
@@ -185,8 +196,7 @@ def plot(mm: dict) -> None:
     ax.set_ylim(0.8, 5)
     ax.legend()
     fig.tight_layout()
-    RESULTS.mkdir(exist_ok=True)
-    fig.savefig(RESULTS / "dam_break_front.png", dpi=120)
+    save_figure("dam_break", "dam_break_front", fig)
 
 
 def main() -> None:
@@ -203,9 +213,9 @@ def main() -> None:
         bad = [n for n in names if n not in SENSITIVITY]
         if bad:
             ap.error(f"--sensitivity: unknown variant(s) {bad}; allowed: {list(SENSITIVITY)}")
-        write_json("dam_break_sensitivity.json", {
-            "variants": run_sensitivity(names), "scored": "1 <= T <= 3, front = 3rd-largest x",
-            "machine": machine(), "command": "python " + " ".join(sys.argv)})
+        write_result("dam_break", "dam_break_sensitivity", {
+            "variants": run_sensitivity(names), "scored": "1 <= T <= 3, front = 3rd-largest x"},
+            scene={n: martin_moyce_scene(*sensitivity_case(n)) for n in names})
         return
     mm = run_martin_moyce(args.mm_spacing, args.mm_a)
     print(f"Martin & Moyce: max |error| {100 * mm['max_abs_rel_error']:.1f} % over 1 <= T <= 3")
@@ -213,8 +223,9 @@ def main() -> None:
     print(f"Lobovsky: level mean |error| {lob['levels_mean_abs_error']:.3f} H, pressure arrival "
           f"tau = {lob['pressure_arrival_tau_sim']} (data 2.44)")
     plot(mm)
-    write_json("dam_break.json", {"martin_moyce": mm, "lobovsky": lob, "machine": machine(),
-                                  "command": "python " + " ".join(sys.argv)})
+    write_result("dam_break", "dam_break", {"martin_moyce": mm, "lobovsky": lob}, scene={
+        "martin_moyce": martin_moyce_scene(args.mm_spacing, args.mm_a),
+        "lobovsky": load_scene("lobovsky", {"particles.spacing": args.lob_spacing})})
 
 
 if __name__ == "__main__":

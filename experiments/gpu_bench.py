@@ -6,8 +6,9 @@ inside 10 minutes: a short timed probe of each case first projects the full run'
 and the seed case's duration is cut (and the cut recorded) when the projection exceeds
 ``--budget`` seconds, so one call never runs past the device's per-command limit.
 
-Writes ``gpu_bench.json`` into ``$OUT`` when that is set (the device tool's output folder),
-else into experiments/results/.
+Writes ``gpu_bench/gpu_bench.json`` (with the provenance stamp) into ``$OUT`` when that is set
+(the device tool's output folder; copy it into experiments/results/ as it is), else into
+experiments/results/.
 
     python experiments/gpu_bench.py [--duration 20] [--budget 420]
 """
@@ -24,11 +25,23 @@ from pathlib import Path
 import jax
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, machine  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene, simulate  # noqa: E402
 from jaxmps.analysis import score_gauges  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
+
+
+def still_tank_scene(size: int):
+    """The still tank's scene (bench_step's sizing, float32)."""
+    from bench_step import tank_for
+
+    return load_scene("hydrostatic", {**tank_for(size), "solver.dtype": "float32"})
+
+
+def seed_scene(duration: float, over: dict):
+    return load_scene("stokes2", {**over, "time.duration": duration,
+                                  "output.frame_interval": 0.0})
 
 
 def still_tank(size: int, steps: int) -> dict:
@@ -39,8 +52,7 @@ def still_tank(size: int, steps: int) -> dict:
 
 
 def seed_case(duration: float, over: dict) -> dict:
-    scene = load_scene("stokes2", {**over, "time.duration": duration,
-                                   "output.frame_interval": 0.0})
+    scene = seed_scene(duration, over)
     t0 = time.perf_counter()
     res = simulate(scene)
     wall = time.perf_counter() - t0
@@ -65,11 +77,9 @@ def main() -> None:
                     help="seed-scene override (a smoke test on a CPU: a coarse spacing)")
     args = ap.parse_args()
     over = dict(parse_override(x) for x in args.sets)
-    out_dir = Path(os.environ["OUT"]) if os.environ.get("OUT") else RESULTS
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = Path(os.environ["OUT"]) if os.environ.get("OUT") else None
     doc: dict = {"device": str(jax.devices()[0]), "device_kind": jax.devices()[0].device_kind,
-                 "backend": jax.default_backend(), "machine": machine(),
-                 "command": "python " + " ".join(sys.argv)}
+                 "backend": jax.default_backend()}
 
     tank = still_tank(args.tank_size, args.tank_steps)
     doc["still_tank"] = tank
@@ -94,9 +104,8 @@ def main() -> None:
     print(f"seed case: {seed['particles']} particles, {seed['steps']} steps, "
           f"{seed['wall_time_s']:.0f} s, {seed['particle_steps_per_s']:.3g} particle-steps/s",
           flush=True)
-    path = out_dir / "gpu_bench.json"
-    path.write_text(json.dumps(doc, indent=1, default=float) + "\n")
-    print(f"wrote {path}")
+    write_result("gpu_bench", "gpu_bench", doc, root=out_dir, scene={
+        "still_tank": still_tank_scene(args.tank_size), "seed_case": seed_scene(duration, over)})
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ configuration runs in its own process so that the peak resident memory is its ow
 ``--adjoint 1e-5:0,default`` compares the former adjoint (transposed matvec, 1e-5) with the
 default one (forward matvec, 1e-4).
 
-Writes experiments/results/grad_cost.json.
+Writes experiments/results/grad_cost/NAME.json.
 
     python experiments/grad_cost.py [--steps 1000 2000 4000]
 """
@@ -27,7 +27,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 CONFIGS = [(1, False), (1, True), (2, True), (2, False)]
 
@@ -69,7 +69,8 @@ print(json.dumps({"steps": steps, "levels": levels, "save_pressure": save,
     "xla_total_bytes": ma.temp_size_in_bytes + ma.argument_size_in_bytes
                        + ma.output_size_in_bytes,
     "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
-    "loss": float(v), "grad": {"delta": float(g.delta), "stroke_gain": float(g.stroke_gain)}}))
+    "loss": float(v), "grad": {"delta": float(g.delta), "stroke_gain": float(g.stroke_gain)},
+    "scene_toml": scene.to_toml()}))
 """
 
 
@@ -80,12 +81,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="timed calls of each (fastest kept)")
     ap.add_argument("--adjoint", default="default",
                     help="adjoint CG settings 'TOL:SYM,...' or 'default' (the scene's)")
-    ap.add_argument("--name", default="grad_cost", help="JSON name in experiments/results")
+    ap.add_argument("--name", default="grad_cost",
+                    help="JSON name in experiments/results/grad_cost")
     args = ap.parse_args()
     adjoints = args.adjoint.split(",")
     configs = CONFIGS if args.configs == "all" else [
         (int(a), b == "1") for a, b in (c.split(":") for c in args.configs.split(","))]
-    rows = []
+    rows, scenes = [], {}
     for steps in args.steps:
         for (levels, save), adj in ((c, a) for c in configs for a in adjoints):
             out = subprocess.run([sys.executable, "-c", ONE, str(steps), str(levels),
@@ -94,6 +96,7 @@ def main() -> None:
             if out.returncode != 0:
                 raise SystemExit(out.stderr[-3000:])
             row = json.loads(out.stdout.strip().splitlines()[-1])
+            scenes[f"steps_{steps}_adjoint_{adj}"] = row.pop("scene_toml")
             rows.append(row)
             print(f"{steps} steps levels={levels} save_pressure={save} adjoint "
                   f"{row['adjoint_tol']:g}/{'sym' if row['adjoint_symmetric'] else 'transpose'}"
@@ -101,10 +104,9 @@ def main() -> None:
                   f"{row['forward_s']:.1f} s, grad {row['grad_s']:.1f} s, ratio "
                   f"{row['ratio']:.2f}, XLA {row['xla_total_bytes'] / 1e6:.0f} MB, RSS "
                   f"{row['peak_rss_bytes'] / 1e6:.0f} MB", flush=True)
-    write_json(f"{args.name}.json", {"scene": "small_flume", "dtype": "float32", "rows": rows,
-                                  "acceptance": "grad <= 4x forward; memory sub-linear in steps",
-                                  "machine": machine(),
-                                  "command": "python " + " ".join(sys.argv)})
+    write_result("grad_cost", args.name, {
+        "scene_name": "small_flume", "dtype": "float32", "rows": rows,
+        "acceptance": "grad <= 4x forward; memory sub-linear in steps"}, scene=scenes)
 
 
 if __name__ == "__main__":

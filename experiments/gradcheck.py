@@ -5,7 +5,7 @@ particles), at 100 steps (the acceptance horizon) and longer horizons (reported)
 loss = 1e4 sum_t sum_g eta(t, g)^2 over the gauge series. Central differences at two relative
 steps (1e-4, the headline, and 1e-6): where they disagree with each other the loss is no
 longer smooth at that scale (see experiments/horizon_smoothness.py), and no gradient can match
-them. Writes experiments/results/gradcheck.json with the step sizes used.
+them. Writes experiments/results/gradcheck/gradcheck.json with the step sizes used.
 
     python experiments/gradcheck.py [--steps 100 1000 3000]
 """
@@ -24,7 +24,7 @@ jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.rollout import make_rollout  # noqa: E402
@@ -87,10 +87,11 @@ def main() -> None:
         rows.append(r)
         print(s, {k: [f"{x['rel_error']:.2e}" for x in v["fd"]]
                   for k, v in r["params"].items()}, flush=True)
-    write_json("gradcheck.json", {"runs": rows, "particles_scene": SMALL_FLUME,
-                                  "acceptance": "rel_error <= 1e-3 at 100 steps",
-                                  "machine": machine(), "command": "python " + " ".join(
-                                      sys.argv)})
+    write_result("gradcheck", "gradcheck", {
+        "runs": rows, "particles_scene": SMALL_FLUME,
+        "acceptance": "rel_error <= 1e-3 at 100 steps"},
+        scene={f"steps_{s}": load_scene("stokes2", {**SMALL_FLUME, "time.duration": s * 0.002})
+               for s in args.steps})
 
 
 if __name__ == "__main__":

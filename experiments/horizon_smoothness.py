@@ -7,7 +7,7 @@ when delta changes by a relative 1e-6, 1e-4 and 1e-2. Linear response means the 
 the perturbation (``ratio``) is the same for every perturbation; a ratio that grows as the
 perturbation shrinks is a noise floor (float32 and CG tolerance), one that depends on the
 perturbation at larger ones is non-linear (discrete events: free-surface flags, collisions,
-clamps). Writes experiments/results/horizon_smoothness.json.
+clamps). Writes experiments/results/horizon_smoothness/horizon_smoothness.json.
 
     python experiments/horizon_smoothness.py [--horizons 1 2 4]
 """
@@ -25,7 +25,7 @@ jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.rollout import make_rollout  # noqa: E402
@@ -36,9 +36,13 @@ SOLVER = {"float32": {"solver.cg_tol": 1e-5}, "float64": {"solver.cg_tol": 1e-12
                                                         "solver.cg_maxiter": 3000}}
 
 
+def study_scene(horizon: float, dtype: str):
+    return load_scene("small_flume", {"time.duration": horizon, "solver.dtype": dtype,
+                                      **SOLVER[dtype]})
+
+
 def study(horizon: float, dtype: str, perts: list[float]) -> dict:
-    scene = load_scene("small_flume", {"time.duration": horizon, "solver.dtype": dtype,
-                                       **SOLVER[dtype]})
+    scene = study_scene(horizon, dtype)
     p0 = default_params(scene, jnp.float64 if dtype == "float64" else jnp.float32)
     cap = int(Runner(scene).run(p0).capacity * 1.25) + 2
     run = jax.jit(make_rollout(scene, cap))
@@ -61,9 +65,10 @@ def main() -> None:
     args = ap.parse_args()
     out = [study(h, d, args.perturbations) for h in args.horizons
            for d in ("float32", "float64")]
-    write_json("horizon_smoothness.json", {"scene": "small_flume", "parameter": "delta",
-                                           "studies": out, "machine": machine(),
-                                           "command": "python " + " ".join(sys.argv)})
+    write_result("horizon_smoothness", "horizon_smoothness", {
+        "scene_name": "small_flume", "parameter": "delta", "studies": out},
+        scene={f"{d}_{h:g}s": study_scene(h, d) for h in args.horizons
+               for d in ("float32", "float64")})
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ the particle's column, which carries P = 0); RMS pressure fluctuation of the bot
 5 % of rho g h; max |u| below 0.01 sqrt(g h) after 2 s; no fluid particle crosses a wall face;
 minimum fluid pair distance above 0.5 l0 throughout; surface-particle count stable (within
 +-10 % of the top row's particle count after 1 s). Averages are over t >= 1 s (after the
-start-up acoustic transient). Writes experiments/results/hydrostatic.json.
+start-up acoustic transient). Writes experiments/results/hydrostatic/NAME.json.
 
     python experiments/hydrostatic.py [--spacing 0.02] [--duration 10]
 """
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.geometry import Kind, column_top  # noqa: E402
@@ -100,12 +100,10 @@ def main() -> None:
     runner = Runner(scene)
     result = runner.run(keep_frames=True)
     out = analyse(scene, runner, result)
-    out["machine"] = machine()
-    out["command"] = "python " + " ".join(sys.argv)
     out["scene_overrides"] = over
     for k, v in out["checks"].items():
         print(f"{k:32s} {'PASS' if v else 'FAIL'}")
-    write_json(args.name, out)
+    write_result("hydrostatic", args.name, out, scene=scene)
 
 
 if __name__ == "__main__":

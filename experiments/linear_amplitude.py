@@ -24,21 +24,21 @@ a loss in the particle field.
 
 (flume.height = 0.96 m leaves room for H = 0.12 m; ``--gauge-range X0 X1 DX`` sets gauges.x
 to X0, X0 + DX, ..., X1 m.) The other runs of the README's table change
-one setting of that command (`results/linear_decay_*.json`, each with its command).
+one setting of that command (`results/linear_amplitude/linear_decay_*.json`, each with its
+command).
 
-Writes results/NAME.json.
+Writes experiments/results/linear_amplitude/NAME.json.
 """
 
 from __future__ import annotations
 
-import shlex
 import sys
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, scene_parser, write_json  # noqa: E402
+from _common import scene_parser, write_result  # noqa: E402
 
 from jaxmps import load_scene, metrics, simulate  # noqa: E402
 from jaxmps.analysis import wave_case, window  # noqa: E402
@@ -128,11 +128,15 @@ def width_check(scene, res, widths: list[float]) -> list[dict]:
     return out
 
 
-def run_one(over: dict, scene_name: str, widths: list[float] | None = None) -> dict:
+def run_scene(over: dict, scene_name: str, widths: list[float] | None = None):
     if widths:  # frames at the gauge interval, kept in memory for width_check
         base = load_scene(scene_name, over)
         over = {**over, "output.frame_interval": base["gauges.interval"]}
-    scene = load_scene(scene_name, over)
+    return load_scene(scene_name, over)
+
+
+def run_one(over: dict, scene_name: str, widths: list[float] | None = None) -> dict:
+    scene = run_scene(over, scene_name, widths)
     res = simulate(scene, keep_frames=bool(widths))
     case = wave_case(scene)
     gauges = first_harmonics(scene, res.gauge_t, res.gauge_eta)
@@ -172,8 +176,8 @@ def main() -> None:
 
         data = json.loads(Path(args.refit).read_text())
         for row in data["rows"]:
-            scene = load_scene(data["scene"], {**data["scene_overrides"],
-                                               "wave.height": row["height"]})
+            scene = load_scene(data.get("scene_name", data["scene"]),  # legacy: "scene"
+                               {**data["scene_overrides"], "wave.height": row["height"]})
             row["decay_fit"] = decay_fit(row["gauges"], wave_case(scene).k, row["height"])
             print(row["height"], row["decay_fit"])
         Path(args.refit).write_text(json.dumps(data, indent=2) + "\n")
@@ -184,9 +188,10 @@ def main() -> None:
         over["gauges.x"] = [round(x0 + i * dx, 6) for i in range(int(round((x1 - x0) / dx)) + 1)]
     rows = [run_one({**over, "wave.height": h}, args.scene, args.gauge_widths)
             for h in args.heights]
-    write_json(f"{args.name}.json", {
-        "scene": args.scene, "scene_overrides": over, "rows": rows, "machine": machine(),
-        "command": "python " + shlex.join(sys.argv)})
+    write_result("linear_amplitude", args.name, {
+        "scene_name": args.scene, "scene_overrides": over, "rows": rows},
+        scene={f"H{h:g}": run_scene({**over, "wave.height": h}, args.scene, args.gauge_widths)
+               for h in args.heights})
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ over consecutive blocks of 5 periods from the start of the steady window
 t0 = t_ramp + x/c_g + 2 T. The acceptance figure is at x = 4 m: the mean height over the last
 5 periods within 5 % of the mean over the first steady 5 periods. A run that stops (non-finite
 values, escaped particles) is recorded with the error and its time, not hidden. Writes
-experiments/results/NAME.json and NAME.png (block heights against time, and the x = 4 m record).
+experiments/results/long_run/NAME.json and NAME.png (block heights against time, and the x = 4 m
+record).
 
     python experiments/long_run.py [--set key=value ...] [--duration 60] [--name long_run]
 """
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
+from _common import save_figure, scene_parser, write_result  # noqa: E402
 
 from jaxmps import load_scene, metrics, simulate  # noqa: E402
 from jaxmps.analysis import score_gauges, wave_case, window  # noqa: E402
@@ -95,7 +96,7 @@ def plot(scene, t, eta, rows, name: str) -> None:
     a2.set_xlabel("t (s)")
     a2.set_ylabel("eta (m)")
     fig.tight_layout()
-    save_figure(fig, name)
+    save_figure("long_run", name, fig)
 
 
 def main() -> None:
@@ -113,14 +114,13 @@ def main() -> None:
         print(f"t = {i['time']:.2f} s, wall {i['wall']:.0f} s, CG {i['cg_iterations']:.1f}",
               flush=True)
 
-    out = {"scene": args.scene, "scene_overrides": over, "duration_s": args.duration,
-           "periods": args.duration / case.period, "machine": machine(),
-           "command": "python " + " ".join(sys.argv)}
+    out = {"scene_name": args.scene, "scene_overrides": over, "duration_s": args.duration,
+           "periods": args.duration / case.period}
     try:
         res = simulate(scene, progress=progress)
     except SimulationError as err:
         out.update({"completed": False, "error": str(err), "stopped_near_s": last["time"]})
-        write_json(f"{args.name}.json", out)
+        write_result("long_run", args.name, out, scene=scene)
         raise SystemExit(f"the run stopped: {err}") from None
     t, eta = res.gauge_t, res.gauge_eta
     rows = []
@@ -166,7 +166,7 @@ def main() -> None:
                   f"{BLOCK_PERIODS} H = {final:.4f} m ({100 * drift:+.1f} %)")
     for r in rows:
         print(f"x = {r['x']:g} m: " + ", ".join(f"{x['height']:.4f}" for x in r["blocks"]))
-    write_json(f"{args.name}.json", out)
+    write_result("long_run", args.name, out, scene=scene)
     plot(scene, t, eta, rows, args.name)
 
 

@@ -1,6 +1,6 @@
 """PPE solver study: CG iterations and solve time per preconditioner, and the cost of the
 matvec's layout (neighbour list width, particle order), on pressure systems captured from a
-running flume. Writes experiments/results/ppe_solvers*.json.
+running flume. Writes experiments/results/ppe_solvers/NAME.json.
 
 The flume (``--scene``, ``--set``) runs ``--time`` seconds; the next ``--systems`` steps are then
 run eagerly with the solver intercepted, so each captured system (operator at r*, right-hand
@@ -28,7 +28,7 @@ import numpy as np
 from jax import Array, lax
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 import jaxmps.step as step_mod  # noqa: E402
 from jaxmps import load_scene  # noqa: E402
@@ -218,10 +218,9 @@ def main() -> None:
         }
         rows.append(row)
         print(row)
-    write_json(f"{args.name}.json", {
-        "scene": args.scene, "overrides": args.sets, "time_s": args.time, "tol": tol,
-        "l0": l0, "systems": rows, "machine": machine(),
-        "command": "python " + " ".join(sys.argv)})
+    write_result("ppe_solvers", args.name, {
+        "scene_name": args.scene, "overrides": args.sets, "time_s": args.time, "tol": tol,
+        "l0": l0, "systems": rows}, scene=scene)
 
 
 if __name__ == "__main__":

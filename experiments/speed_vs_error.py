@@ -18,10 +18,11 @@ time.dt=0.002``, its stored series cut at 19.2 s, the wall time prorated by step
 (DualSPHysics 5.4 at dp = 0.02 m, ``jaxmps/data/dualsphysics_seed_flume_dp002.csv``, also a
 one-period ramp, its 24 s wall time prorated to 19.2 s).
 
-Results are merged into experiments/results/speed_vs_error.json after every run (a rerun of a
-name replaces its row), so an interrupted study keeps what it finished; the plot
-speed_vs_error.png (max RMSE and max |height error| over the gauges against wall time, the
-Pareto front marked) is redrawn each time.
+Results are merged into experiments/results/speed_vs_error/speed_vs_error.json after every run
+(a rerun of a name replaces its row; each new row records the commit and date it was run at),
+so an interrupted study keeps what it finished; the plot speed_vs_error.png beside it (max RMSE
+and max |height error| over the gauges against wall time, the Pareto front marked) is redrawn
+each time.
 
     python experiments/speed_vs_error.py [--only NAME ...] [--skip-done] [--list]
     python experiments/speed_vs_error.py --plot-only | --table
@@ -39,7 +40,14 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, machine, write_json  # noqa: E402
+from _common import (  # noqa: E402
+    RESULTS,
+    git_commit,
+    machine,
+    result_path,
+    save_figure,
+    write_result,
+)
 
 DURATION = 19.2
 GAUGES = [2.0, 4.0, 6.0]
@@ -159,7 +167,7 @@ def reference_rows() -> list[dict]:
     from jaxmps import load_scene
 
     rows = []
-    seed = RESULTS / "stokes2_seed_dt2ms.json"
+    seed = RESULTS / "stokes2_seed" / "stokes2_seed_dt2ms.json"
     if seed.exists():
         d = json.loads(seed.read_text())
         t = np.asarray(d["series"]["t"])
@@ -176,7 +184,8 @@ def reference_rows() -> list[dict]:
             "dtype": "float32", "wall_time_s": d["wall_time_s"] * steps / d["steps"],
             "particle_steps_per_s": d["particle_steps_per_s"],
             "cg_iterations_mean": d["cg_iterations_mean"], "gauges": g, **_summary(g),
-            "note": "stokes2_seed_dt2ms.json (26 s run) cut at 19.2 s and scored on its stored "
+            "note": "stokes2_seed/stokes2_seed_dt2ms.json (26 s run) cut at 19.2 s and scored "
+                    "on its stored "
                     "series (every 0.04 s); wall time prorated by steps",
         })
     t, eta, cols = peer()
@@ -274,17 +283,24 @@ def plot(data: dict) -> None:
         ax.set_ylabel("max RMSE over x = 2, 4, 6 m (mm)" if key == "max_RMSE"
                       else "max |height error| over x = 2, 4, 6 m (%)")
         ax.legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"jaxmps seed case, speed against error ({data['machine']}); squares: "
+    fig.suptitle(f"jaxmps seed case, speed against error ({machine()}); squares: "
                  "references (seed-resolution run, DualSPHysics peer in grey)", fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / f"{NAME}.png", dpi=120)
-    print(f"wrote {RESULTS / f'{NAME}.png'}")
+    save_figure(NAME, NAME, fig)
 
 
-def save(rows: list[dict], command: str, failed: dict | None = None) -> dict:
+def save(rows: list[dict], failed: dict | None = None) -> dict:
     """Merge ``rows`` (and a ``failed`` run: unstable or crashed, kept apart from the scored
-    runs) into the JSON; a later success of a failed name removes its failure."""
-    path = RESULTS / f"{NAME}.json"
+    runs) into the JSON; a later success of a failed name removes its failure. New rows record
+    the commit and date they were run at (the file's stamp is that of its last write)."""
+    from datetime import UTC, datetime
+
+    from jaxmps import load_scene
+
+    path = result_path(NAME, NAME)
+    for r in rows:
+        r.setdefault("recorded", {"commit": git_commit(),
+                                  "date": datetime.now(UTC).isoformat(timespec="seconds")})
     old = json.loads(path.read_text()) if path.exists() else {"runs": []}
     by_name = {r["name"]: r for r in old["runs"]}
     by_name.update({r["name"]: r for r in rows})
@@ -297,7 +313,7 @@ def save(rows: list[dict], command: str, failed: dict | None = None) -> dict:
     refs = reference_rows()
     meets = [r for r in runs + refs if r["max_RMSE"] <= 0.010]
     data = {
-        "machine": machine(), "duration_s": DURATION, "gauges_x": GAUGES,
+        "duration_s": DURATION, "gauges_x": GAUGES,
         "window_rule": "per gauge: t >= t_ramp + x/c_g + 2 T to 19.2 s (6.0, 5.5, 4.9 periods "
                        "at x = 2, 4, 6 m: the ramp is one period); no phase fitting",
         "base": "stokes2 (float32, c = 100 m/s, re_lap = 3.1 l0, cg_tol 1e-5, skin 0.3 l0, "
@@ -309,10 +325,12 @@ def save(rows: list[dict], command: str, failed: dict | None = None) -> dict:
         "scatter": scatter(runs),
         "fastest_to_rmse_10mm": min(meets, key=lambda r: r["wall_time_s"])["name"]
         if meets else None,
-        "command": "python experiments/speed_vs_error.py (every run; --only NAME ... for some)",
-        "last_command": command,
+        "commands_note": "rows merged from runs of python experiments/speed_vs_error.py (every "
+                         "run; --only NAME ... for some); 'command' is the last one, rows "
+                         "without 'recorded' predate the provenance stamp",
     }
-    write_json(f"{NAME}.json", data)
+    write_result(NAME, NAME, data, scene={
+        r["name"]: load_scene("stokes2", {**BASE, **RUNS[r["name"]]}) for r in runs})
     return data
 
 
@@ -350,18 +368,17 @@ def main() -> None:
         print("ROW " + json.dumps(run_one(args.one), default=float), flush=True)
         return
     if args.table:
-        print(table(json.loads((RESULTS / f"{NAME}.json").read_text())))
+        print(table(json.loads(result_path(NAME, NAME).read_text())))
         return
-    command = "python " + " ".join(sys.argv)
     if args.plot_only:
-        plot(save([], command))
+        plot(save([]))
         return
     names = args.only or list(RUNS)
     bad = [n for n in names if n not in RUNS]
     if bad:
         sys.exit(f"--only: unknown run {bad[0]!r}; allowed: {', '.join(RUNS)}")
     done = set()
-    path = RESULTS / f"{NAME}.json"
+    path = result_path(NAME, NAME)
     if args.skip_done and path.exists():
         done = {r["name"] for r in json.loads(path.read_text())["runs"]}
     for n in names:
@@ -375,8 +392,8 @@ def main() -> None:
             err = proc.stderr.strip().splitlines()
             print(f"   {n} failed (exit {proc.returncode}): {err[-1] if err else ''}",
                   flush=True)
-            save([], command, failed={"name": n, "overrides": RUNS[n],
-                                      "exit": proc.returncode, "error": err[-1] if err else ""})
+            save([], failed={"name": n, "overrides": RUNS[n], "exit": proc.returncode,
+                             "error": err[-1] if err else ""})
             continue
         row = json.loads(rows[-1])
         print(f"   {row['particles']} particles, {row['steps']} steps, "
@@ -384,7 +401,7 @@ def main() -> None:
               f"CG {row['cg_iterations_mean']:.1f}, max RMSE {1e3 * row['max_RMSE']:.2f} mm, "
               f"min R {row['min_R']:.4f}, max |dH| {100 * row['max_abs_height_error']:.1f} %",
               flush=True)
-        plot(save([row], command))
+        plot(save([row]))
 
 
 if __name__ == "__main__":

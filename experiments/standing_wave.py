@@ -1,5 +1,6 @@
 """Standing-wave decay: how fast the method damps a free linear wave, with no wavemaker, no
-absorber and no gauge-to-gauge scatter. Writes experiments/results/standing_wave*.json (+ .png).
+absorber and no gauge-to-gauge scatter. Writes experiments/results/standing_wave/NAME.json
+(+ .png).
 
 A closed tank of length L (default: half the flume wave's length, so mode 1 has the linear
 case's wavenumber, k = pi / L = 1.405 1/m at h = 0.64 m and T = 2 s) starts flat, with the
@@ -27,7 +28,7 @@ still water's own.
 
     python experiments/standing_wave.py [--set particles.spacing=0.032 ...] [--height 0.03]
         [--settle 3] [--duration 20] [--mode 1] [--name standing_wave]
-    python experiments/standing_wave.py --refit experiments/results/standing_wave*.json
+    python experiments/standing_wave.py --refit experiments/results/standing_wave/*.json
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, save_figure, write_json  # noqa: E402
+from _common import save_figure, write_refit, write_result  # noqa: E402
 
 from jaxmps import load_scene, wavetheory  # noqa: E402
 from jaxmps.gauges import column_mass  # noqa: E402
@@ -101,7 +102,8 @@ def analyse(t: np.ndarray, amp: np.ndarray, omega: float, cg: float) -> dict:
 
 
 def plot(res: dict, name: str) -> None:
-    """results/NAME.png: the mode amplitude, its per-period envelope and the decay fit."""
+    """results/standing_wave/NAME.png: the mode amplitude, its per-period envelope and the
+    decay fit."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -121,7 +123,7 @@ def plot(res: dict, name: str) -> None:
     ax.set_title(f"standing wave, mode {res['mode']}, L = {res['tank_length']:.3f} m, "
                  f"l0 = {res['l0']} m, dt = {res['dt']} s, H = {res['height']} m")
     fig.tight_layout()
-    save_figure(fig, name)
+    save_figure("standing_wave", name, fig)
 
 
 def summary(res: dict) -> str:
@@ -132,14 +134,14 @@ def summary(res: dict) -> str:
 
 
 def refit(path: Path) -> None:
-    """Recompute a result's figures from its stored series (after an analysis change)."""
+    """Recompute a result's figures from its stored series (after an analysis change), in
+    place: the run's provenance stays, the refit's own goes under ``refit``."""
     res = json.loads(path.read_text())
     t = np.asarray(res["series"]["t"])
     res.update(analyse(t, np.asarray(res["series"]["mode_amplitude"]), res["omega_theory"],
                        res["group_velocity"]))
-    res["refit_command"] = "python " + " ".join(sys.argv)
     print(summary(res))
-    write_json(path.name, res)
+    write_refit(path, res)
     plot(res, path.stem)
 
 
@@ -287,7 +289,7 @@ def main() -> None:
             (energy[:, 0] - ke_mode)[t > 2.0] / ke0)),
     }
     res = {
-        "scene": "hydrostatic", "overrides": dict(over),
+        "scene_name": "hydrostatic", "overrides": dict(over),
         "particles": model.n, "fluid": int(fluid_np.sum()), "l0": l0,
         "dt": model.dt, "steps": n_samples * every, "wall_time_s": wall,
         "cg_iterations_mean": float(np.sum(np.asarray(its)) / (n_samples * every)),
@@ -305,10 +307,9 @@ def main() -> None:
                    "velocity_mode_amplitude": (energy[:, 2] / a).round(5).tolist(),
                    "kinetic_outside_mode_over_wave_energy": ((energy[:, 0] - ke_mode)
                                                              / ke0).round(5).tolist()},
-        "machine": machine(), "command": "python " + " ".join(sys.argv),
     }
     print(summary(res))
-    write_json(f"{args.name}.json", res)
+    write_result("standing_wave", args.name, res, scene=scene)
     plot(res, args.name)
 
 

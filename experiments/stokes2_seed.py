@@ -7,8 +7,8 @@ figures are reported too) over
 the window t_ramp + x/c_g + 2 T .. end (at least 8 periods at x = 6 m for the default 26 s),
 measures the reflection coefficient with the three-gauge method (Mansard & Funke) at the gauges
 x = 6.0, 6.7, 7.5 m over their common window, and writes
-experiments/results/stokes2_seed.json (figures) and stokes2_seed.png (Figure 1 style, x = 4 m,
-with the DualSPHysics peer).
+experiments/results/stokes2_seed/NAME.json (figures, with the provenance stamp) and NAME.png
+(Figure 1 style, x = 4 m, with the DualSPHysics peer).
 
     python experiments/stokes2_seed.py [--set key=value ...] [--name stokes2_seed]
 """
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, save_figure, scene_parser, write_json  # noqa: E402
+from _common import save_figure, scene_parser, write_result  # noqa: E402
 
 from jaxmps import load_scene, metrics, simulate  # noqa: E402
 from jaxmps.analysis import score_gauges, theory_elevation, wave_case, window  # noqa: E402
@@ -83,7 +83,7 @@ def plot(scene, t, eta, name: str, x_plot: float = 4.0, with_peer: bool = True) 
                  f"h = {scene['flume.depth']} m")
     ax.legend(loc="lower left", fontsize=8)
     fig.tight_layout()
-    save_figure(fig, name)
+    save_figure("stokes2_seed", name, fig)
 
 
 def main() -> None:
@@ -106,10 +106,9 @@ def main() -> None:
         "particle_steps_per_s": res.n_particles * res.n_steps / res.wall_time_s,
         "cg_iterations_mean": float(res.diagnostics["cg_iterations"].mean()),
         "reflection": reflection(scene, t, eta),
-        "machine": machine(), "scene_overrides": over,
+        "scene_overrides": over,
         "theory": {"k": case.k, "L": case.L, "a2": case.a2, "crest": case.crest,
                    "trough": case.trough},
-        "command": "python " + " ".join(sys.argv),
         "series": {"t": t[::2].tolist(), "eta": eta[::2].tolist(), "x": scene["gauges.x"]},
     }
     for s in scores:
@@ -117,7 +116,7 @@ def main() -> None:
             print(f"x = {s['x']:g} m: R = {s['R']:.4f}, RMSE = {s['RMSE']:.4f} m, H = "
                   f"{s['height']:.4f} m ({100 * s['height_error']:+.1f} %)")
     print("reflection", out["reflection"])
-    write_json(f"{args.name}.json", out)
+    write_result("stokes2_seed", args.name, out, scene=scene)
     if 4.0 in scene["gauges.x"]:
         # The peer ran the seed's wave only (H = 0.15 m, T = 2 s, h = 0.64 m).
         seed_wave = (scene["wave.height"], scene["wave.period"], scene["flume.depth"]) == (

@@ -12,7 +12,7 @@ a straight-line fit of log H in log g (the noise a calibration step sees) and th
 d log H / d log g (1 for a height proportional to the stroke); per gauge also the first-harmonic
 height of each period of the window, so that the noise of a longer or shorter window can be read
 off one run.
-Writes experiments/results/NAME.json.
+Writes experiments/results/stroke_landscape/NAME.json.
 
     python experiments/stroke_landscape.py [--set key=value ...] [--gains 1.25 1.26 ...]
         [--gauges 0.45 0.6 0.75 0.9 1.2] [--name stroke_landscape]
@@ -32,7 +32,7 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, write_json  # noqa: E402
+from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene, metrics, wavetheory  # noqa: E402
 from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
@@ -116,11 +116,11 @@ def main() -> None:
     print(f"incident (x = {xs3.tolist()}): " + " ".join(f"{h:.5f}" for h in inc)
           + f"  rough rms {incident_fig['harmonic']['residual_rms']:.4f}; Kr "
           + " ".join(f"{v:.3f}" for v in kr))
-    write_json(f"{args.name}.json", {
-        "scene": "small_flume", "overrides": over, "target_height": target,
+    write_result("stroke_landscape", args.name, {
+        "scene_name": "small_flume", "overrides": over, "target_height": target,
         "gains": gains.tolist(), "gauges": per_gauge, "mean_over_gauges": mean_fig,
         "incident_three_gauge": incident_fig,
-        "wall_time_s": wall, "machine": machine(), "command": "python " + " ".join(sys.argv)})
+        "wall_time_s": wall}, scene=scene)
 
 
 if __name__ == "__main__":
