@@ -183,11 +183,12 @@ def save_figure(experiment: str, name: str, fig, root: Path | None = None) -> Pa
     return path
 
 
-def scene_parser(description: str, name: str) -> argparse.ArgumentParser:
-    """Arguments shared by the flume experiments: --scene (built-in name or TOML), repeated
-    --set key=value overrides, and --name (the stem of the JSON and PNG in results/)."""
+def scene_parser(description: str, name: str, scene: str = "stokes2") -> argparse.ArgumentParser:
+    """Arguments shared by the flume experiments: --scene (built-in name or TOML, default
+    ``scene``), repeated --set key=value overrides, and --name (the stem of the JSON and PNG in
+    results/)."""
     ap = argparse.ArgumentParser(description=description)
-    ap.add_argument("--scene", default="stokes2")
+    ap.add_argument("--scene", default=scene)
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--name", default=name)
     return ap

@@ -35,6 +35,9 @@ from jaxmps import load_scene, simulate  # noqa: E402
 from jaxmps.analysis import wave_case, window  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
+
 BASE = {"particles.spacing": 0.04, "time.dt": 0.004, "physics.c": 50.0}
 VARIANTS = [
     "damping_s10_1L:absorber.kind=damping,absorber.strength=10.0",
@@ -63,7 +66,7 @@ def parse_variant(text: str, wavelength: float) -> tuple[str, dict]:
 
 
 def run_variant(name: str, over: dict) -> dict:
-    scene = load_scene("stokes2", over)
+    scene = load_scene(SEED, over)
     case = wave_case(scene)
     res = simulate(scene)
     t, eta = res.gauge_t, res.gauge_eta
@@ -116,21 +119,21 @@ def plot(rows: list[dict], name: str) -> None:
 
 
 def main() -> None:
-    ap = scene_parser(__doc__.splitlines()[0], "absorber_study")
+    ap = scene_parser(__doc__.splitlines()[0], "absorber_study", SEED)
     ap.add_argument("--duration", type=float, default=40.0, help="simulated time, s")
     ap.add_argument("--variant", dest="variants", action="append", default=[])
     args = ap.parse_args()
-    if args.scene != "stokes2":
-        raise SystemExit("--scene: the absorber study runs the stokes2 scene only")
+    if args.scene != SEED:
+        raise SystemExit(f"--scene: the absorber study runs {SEED!r} only (c = 100 m/s)")
     base = {**BASE, **dict(parse_override(s) for s in args.sets),
             "time.duration": args.duration}
-    wavelength = wave_case(load_scene("stokes2", base)).L
+    wavelength = wave_case(load_scene(SEED, base)).L
     variants = [parse_variant(v, wavelength) for v in (args.variants or VARIANTS)]
     rows = [run_variant(n, {**base, **o}) for n, o in variants]
     write_result("absorber_study", args.name, {
         "base_overrides": base, "wavelength_m": wavelength, "block_periods": BLOCK_PERIODS,
         "reflection_gauges": list(REFLECTION_GAUGES), "variants": rows},
-        scene={n: load_scene("stokes2", {**base, **o}) for n, o in variants})
+        scene={n: load_scene(SEED, {**base, **o}) for n, o in variants})
     plot(rows, args.name)
 
 

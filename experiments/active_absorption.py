@@ -29,13 +29,16 @@ from jaxmps import load_scene, metrics, simulate  # noqa: E402
 from jaxmps.analysis import wave_case  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
+
 BASE = {"particles.spacing": 0.04, "time.dt": 0.004, "physics.c": 50.0,
         "absorber.kind": "none"}
 BLOCK_PERIODS = 2
 
 
 def run(over: dict, absorption: bool) -> dict:
-    scene = load_scene("stokes2", {**over, "wavemaker.absorption": absorption})
+    scene = load_scene(SEED, {**over, "wavemaker.absorption": absorption})
     case = wave_case(scene)
     res = simulate(scene)
     t, eta = res.gauge_t, res.gauge_eta
@@ -84,18 +87,18 @@ def plot(rows: list[dict], name: str) -> None:
 
 
 def main() -> None:
-    ap = scene_parser(__doc__.splitlines()[0], "active_absorption")
+    ap = scene_parser(__doc__.splitlines()[0], "active_absorption", SEED)
     ap.add_argument("--duration", type=float, default=40.0, help="simulated time, s")
     args = ap.parse_args()
-    if args.scene != "stokes2":
-        raise SystemExit("--scene: this experiment runs the stokes2 scene only")
+    if args.scene != SEED:
+        raise SystemExit(f"--scene: this experiment runs {SEED!r} only (c = 100 m/s, as recorded)")
     over = {**BASE, **dict(parse_override(s) for s in args.sets), "time.duration": args.duration}
     rows = [run(over, True), run(over, False)]
     write_result("active_absorption", args.name, {
         "overrides": over, "gauges": list(REFLECTION_GAUGES), "block_periods": BLOCK_PERIODS,
         "runs": rows},
-        scene={"with_absorption": load_scene("stokes2", {**over, "wavemaker.absorption": True}),
-               "without_absorption": load_scene("stokes2", {**over,
+        scene={"with_absorption": load_scene(SEED, {**over, "wavemaker.absorption": True}),
+               "without_absorption": load_scene(SEED, {**over,
                                                             "wavemaker.absorption": False})})
     plot(rows, args.name)
 

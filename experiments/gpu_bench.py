@@ -31,6 +31,9 @@ from jaxmps import load_scene, simulate  # noqa: E402
 from jaxmps.analysis import score_gauges  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
+
 
 def still_tank_scene(size: int):
     """The still tank's scene (bench_step's sizing, float32)."""
@@ -40,7 +43,7 @@ def still_tank_scene(size: int):
 
 
 def seed_scene(duration: float, over: dict):
-    return load_scene("stokes2", {**over, "time.duration": duration,
+    return load_scene(SEED, {**over, "time.duration": duration,
                                   "output.frame_interval": 0.0})
 
 

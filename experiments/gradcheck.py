@@ -31,6 +31,9 @@ from jaxmps.rollout import make_rollout  # noqa: E402
 from jaxmps.simulate import Runner  # noqa: E402
 from jaxmps.step import default_params  # noqa: E402
 
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
+
 SMALL_FLUME = {
     "flume.length": 3.0, "flume.depth": 0.3, "flume.height": 0.5, "wave.height": 0.04,
     "wave.period": 1.0, "wave.ramp_periods": 0.5, "absorber.length": 1.0,
@@ -42,7 +45,7 @@ SMALL_FLUME = {
 
 
 def check(steps: int, h: list[float]) -> dict:
-    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": steps * 0.002})
+    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": steps * 0.002})
     p0 = default_params(scene, jnp.float64)
     capacity = Runner(scene).run(p0).capacity + 8
     run = jax.jit(make_rollout(scene, capacity))
@@ -90,7 +93,7 @@ def main() -> None:
     write_result("gradcheck", "gradcheck", {
         "runs": rows, "particles_scene": SMALL_FLUME,
         "acceptance": "rel_error <= 1e-3 at 100 steps"},
-        scene={f"steps_{s}": load_scene("stokes2", {**SMALL_FLUME, "time.duration": s * 0.002})
+        scene={f"steps_{s}": load_scene(SEED, {**SMALL_FLUME, "time.duration": s * 0.002})
                for s in args.steps})
 
 

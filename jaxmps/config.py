@@ -167,6 +167,7 @@ class WavemakerConfig:
     (m from the paddle's mean face) with kernel half-width ``absorption_width`` (m)."""
 
     kind: str
+    signal: str  # an entry of jaxmps.wavemaker.PADDLE_SIGNAL
     absorption: bool
     absorption_x: float
     absorption_width: float
@@ -200,9 +201,11 @@ class ProbesConfig:
 
 @dataclass(frozen=True)
 class OutputConfig:
-    """Frames every ``frame_interval`` s (0: none)."""
+    """Frames every ``frame_interval`` s (0: none); ``observables``: names recorded at every
+    sample (entries of :data:`jaxmps.observables.OBSERVABLE`)."""
 
     frame_interval: float
+    observables: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -296,7 +299,7 @@ def compile_scene(scene: Scene) -> Config:
                                    g=v["physics.g"])
         wave = WaveConfig(height=v["wave.height"], period=v["wave.period"],
                           order=v["wave.order"], ramp_periods=v["wave.ramp_periods"], case=case)
-        wavemaker = WavemakerConfig(kind=v["wavemaker.kind"],
+        wavemaker = WavemakerConfig(kind=v["wavemaker.kind"], signal=v["wavemaker.signal"],
                                     absorption=v["wavemaker.absorption"],
                                     absorption_x=v["wavemaker.absorption_x"],
                                     absorption_width=v["gauges.width"] * l0)
@@ -304,7 +307,9 @@ def compile_scene(scene: Scene) -> Config:
             absorber = AbsorberConfig(kind=v["absorber.kind"], length=v["absorber.length"],
                                       strength=v["absorber.strength"])
     return Config(name=v["name"], type=t, physics=physics, solver=solver,
-                  time=_schedule(v, gauges is not None or probes is not None),
-                  geometry=geometry, output=OutputConfig(v["output.frame_interval"]),
+                  time=_schedule(v, gauges is not None or probes is not None
+                                 or bool(v["output.observables"])),
+                  geometry=geometry,
+                  output=OutputConfig(v["output.frame_interval"], tuple(v["output.observables"])),
                   wave=wave, wavemaker=wavemaker, absorber=absorber, gauges=gauges,
                   probes=probes)

@@ -9,6 +9,8 @@ physics (numpy and h5py only). Layout (later versions add to it, never rename):
 - ``/gauges/x`` (G,) m, ``/gauges/t`` (T,) s, ``/gauges/eta`` (T, G) m (offset removed),
   ``/gauges/raw0`` (G,) m: the raw readings at t = 0 that are subtracted (in the state's dtype)
 - ``/probes/points`` (P, 2) m, ``/probes/t`` (T,) s, ``/probes/pressure`` (T, P) Pa
+- ``/observables/<name>/t`` (T,) s, ``/observables/<name>/value`` (T, ...): each of
+  ``output.observables`` (:mod:`jaxmps.observables`), from t = 0
 - ``/diagnostics/<name>`` (S,) per step: cg_iterations, cg_residual, n_surface, max_speed,
   min_distance, rebuilt, and paddle_offset (m, the active absorption's correction X_c) in a
   scene that has one
@@ -16,10 +18,11 @@ physics (numpy and h5py only). Layout (later versions add to it, never rename):
   buffered so that a kill while it is being written leaves the previous one intact:
   ``/checkpoint/current`` () int8, the slot (0 or 1) holding the latest complete checkpoint, -1
   before the first chunk ends; ``/checkpoint/slot0`` and ``/checkpoint/slot1``, each with the
-  :class:`~jaxmps.state.State` fields ``position`` (N, 2) m, ``velocity`` (N, 2) m/s,
-  ``pressure`` (N,) Pa, ``pressure_prev`` (N,) Pa, ``n_prev`` (N,), ``time`` () s, ``step`` ()
-  int32, ``paddle`` (P,) (the active absorption's state, P = 0 without one; files written
-  before it existed read as P = 0), stored in the state's own dtype (bit-exact); the jax-md
+  :class:`~jaxmps.state.State` leaves by pytree path: ``position`` (N, 2) m, ``velocity``
+  (N, 2) m/s, ``pressure`` (N,) Pa, ``pressure_prev`` (N,) Pa, ``n_prev`` (N,), ``time`` () s,
+  ``step`` () int32, and a component's own (``paddle/x_c``, ``paddle/u_c``, ``paddle/eta_in``,
+  ``paddle/x_hist`` with active absorption; files written before the state was nested hold
+  one flat ``paddle`` (P,)), stored in the state's own dtype (bit-exact); the jax-md
   neighbour list ``neighbors_idx`` (N, K') int32 (the first ``neighbors_capacity`` () = K
   columns are valid), ``neighbors_reference`` (N, 2) m (shifted positions of its last
   build), ``cell_capacity`` () (-1: no cell list), so that a resumed run rebuilds the list on
@@ -77,9 +80,13 @@ __all__ = [
     "writer_alive",
 ]
 
-STATE_FIELDS = ("position", "velocity", "pressure", "pressure_prev", "n_prev", "time", "step",
-                "paddle")
-"""The :class:`~jaxmps.state.State` fields a checkpoint slot stores, in order."""
+STATE_FIELDS = ("position", "velocity", "pressure", "pressure_prev", "n_prev", "time", "step")
+"""The :class:`~jaxmps.state.State` leaves every scene has; a scene's components add theirs
+(e.g. ``paddle/x_c``): a checkpoint slot stores whatever leaves the driver hands it, by their
+pytree path (:func:`jaxmps.state.flatten_state`)."""
+
+_SLOT_RESERVED = ("neighbors_idx", "neighbors_reference", "neighbors_capacity",
+                  "cell_capacity", "wall_time_s", "lengths")
 
 _SERIES = {  # length key -> datasets that share it
     "frames": ("frames/t", "frames/position", "frames/velocity", "frames/pressure"),
@@ -88,17 +95,26 @@ _SERIES = {  # length key -> datasets that share it
 }
 
 
+def _series(f: h5py.File) -> dict[str, tuple[str, ...]]:
+    """The file's series: the fixed ones and each ``/observables/<name>`` (t and value)."""
+    out = dict(_SERIES)
+    for name in f.get("observables", {}):
+        out[f"observables/{name}"] = (f"observables/{name}/t", f"observables/{name}/value")
+    return out
+
+
 class OutputError(ValueError):
     """A run file that cannot be used as asked: the message is one line naming the file."""
 
 
 @dataclass(frozen=True)
 class Checkpoint:
-    """A checkpoint slot read back (numpy): ``state`` maps :data:`STATE_FIELDS` to arrays in
-    their stored dtype; ``neighbors_idx`` (N, K) int32, ``neighbors_reference`` (N, 2) m,
-    ``cell_capacity`` (None: no cell list); ``wall_time_s`` s; ``lengths`` of the datasets
-    (frames, gauges, probes, diagnostics); ``params`` (delta, stroke_gain) as 0-d arrays;
-    ``gauge_raw0`` (G,) m or None."""
+    """A checkpoint slot read back (numpy): ``state`` maps each state leaf's path (``position``,
+    ``paddle/x_c``, ...; a file written before the state was nested has one flat ``paddle``)
+    to its array in the stored dtype; ``neighbors_idx`` (N, K) int32,
+    ``neighbors_reference`` (N, 2) m, ``cell_capacity`` (None: no cell list); ``wall_time_s``
+    s; ``lengths`` of the datasets (frames, gauges, probes, diagnostics); ``params`` (delta,
+    stroke_gain) as 0-d arrays; ``gauge_raw0`` (G,) m or None."""
 
     state: dict[str, np.ndarray]
     neighbors_idx: np.ndarray
@@ -160,12 +176,26 @@ def writer_alive(path: str | Path) -> bool:
     return False
 
 
-def _absent_state_field(name: str, g: h5py.Group) -> np.ndarray:
-    """A state field missing from an older file's checkpoint slot: ``paddle`` (added with the
-    active absorption) reads as empty; any other is an error."""
-    if name == "paddle":
-        return np.zeros(0, g["position"].dtype)
-    raise OutputError(f"{g.file.filename!r}: checkpoint {g.name} has no {name!r}")
+def _slot_state(g: h5py.Group) -> dict[str, np.ndarray]:
+    """Every state leaf of a checkpoint slot, by its path below the slot."""
+    out: dict[str, np.ndarray] = {}
+
+    def visit(name: str, obj) -> None:
+        if isinstance(obj, h5py.Dataset) and name.split("/")[0] not in _SLOT_RESERVED:
+            out[name] = obj[()]
+
+    g.visititems(visit)
+    missing = [n for n in STATE_FIELDS if n not in out]
+    if missing:
+        raise OutputError(f"{g.file.filename!r}: checkpoint {g.name} has no {missing[0]!r}")
+    return out
+
+
+def _lengths(g: h5py.Group) -> dict[str, int]:
+    out: dict[str, int] = {}
+    g.visititems(lambda name, obj: out.__setitem__(name, int(obj[()]))
+                 if isinstance(obj, h5py.Dataset) else None)
+    return out
 
 
 def read_checkpoint(f: h5py.File) -> Checkpoint | None:
@@ -180,13 +210,12 @@ def read_checkpoint(f: h5py.File) -> Checkpoint | None:
     cell = int(g["cell_capacity"][()])
     params = f["checkpoint/params"]
     return Checkpoint(
-        state={name: g[name][()] if name in g else _absent_state_field(name, g)
-               for name in STATE_FIELDS},
+        state=_slot_state(g),
         neighbors_idx=g["neighbors_idx"][:, :k],
         neighbors_reference=g["neighbors_reference"][()],
         cell_capacity=None if cell < 0 else cell,
         wall_time_s=float(g["wall_time_s"][()]),
-        lengths={name: int(g[f"lengths/{name}"][()]) for name in g["lengths"]},
+        lengths=_lengths(g["lengths"]),
         params={name: params[name][()] for name in params},
         gauge_raw0=f["gauges/raw0"][()] if "gauges/raw0" in f else None,
     )
@@ -198,7 +227,7 @@ def valid_lengths(f: h5py.File) -> dict[str, int]:
     ck = None if bool(f.attrs.get("complete", True)) else read_checkpoint(f)
     if ck is not None:
         return dict(ck.lengths)
-    out = {name: f[ds[0]].shape[0] for name, ds in _SERIES.items() if ds[0] in f}
+    out = {name: f[ds[0]].shape[0] for name, ds in _series(f).items() if ds[0] in f}
     diag = [f["diagnostics"][k].shape[0] for k in f.get("diagnostics", {})]
     out["diagnostics"] = min(diag) if diag else 0
     return out
@@ -260,7 +289,9 @@ class Writer:
                  attrs: dict[str, Any], gauge_x: np.ndarray | None = None,
                  probe_points: np.ndarray | None = None, dtype=np.float32,
                  diagnostics: Mapping[str, Any] | None = None,
-                 params: Mapping[str, Any] | None = None, paddle_size: int = 0):
+                 params: Mapping[str, Any] | None = None,
+                 state_shapes: Mapping[str, tuple[tuple[int, ...], Any]] | None = None,
+                 observables: Mapping[str, tuple[tuple[int, ...], Any]] | None = None):
         self.path = Path(path)
         if self.path.exists() and writer_alive(self.path):
             raise OutputError(f"{str(self.path)!r} is being written by another process")
@@ -296,6 +327,11 @@ class Writer:
             p.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64)
             p.create_dataset("pressure", shape=(0, len(probe_points)),
                              maxshape=(None, len(probe_points)), dtype=np.float64)
+        for name, (shape, _dtype) in (observables or {}).items():
+            o = f.create_group(f"observables/{name}")
+            o.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64)
+            o.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape),
+                             dtype=np.float64)
         d = f.create_group("diagnostics")
         for name, dt in (diagnostics or {}).items():
             d.create_dataset(name, shape=(0,), maxshape=(None,), dtype=np.dtype(dt))
@@ -304,20 +340,22 @@ class Writer:
         pg = ck.create_group("params")
         for name, v in (params or {}).items():
             pg.create_dataset(name, data=np.asarray(v))
-        shapes = {"position": (n, 2), "velocity": (n, 2), "pressure": (n,),
-                  "pressure_prev": (n,), "n_prev": (n,), "time": (), "paddle": (paddle_size,)}
+        if state_shapes is None:  # the leaves every scene has
+            state_shapes = {"position": ((n, 2), dtype), "velocity": ((n, 2), dtype),
+                            "pressure": ((n,), dtype), "pressure_prev": ((n,), dtype),
+                            "n_prev": ((n,), dtype), "time": ((), dtype),
+                            "step": ((), np.int32)}
         for s in (0, 1):
             sg = ck.create_group(f"slot{s}")
-            for name, shape in shapes.items():
-                sg.create_dataset(name, shape=shape, dtype=dtype)
-            sg.create_dataset("step", shape=(), dtype=np.int32)
+            for name, (shape, dt) in state_shapes.items():
+                sg.create_dataset(name, shape=tuple(shape), dtype=np.dtype(dt))
             sg.create_dataset("neighbors_idx", shape=(n, 0), maxshape=(n, None), dtype=np.int32,
                               chunks=(n, 1))
             sg.create_dataset("neighbors_reference", shape=(n, 2), dtype=dtype)
             sg.create_dataset("neighbors_capacity", data=np.int64(0))
             sg.create_dataset("cell_capacity", data=np.int64(-1))
             sg.create_dataset("wall_time_s", data=np.float64(0.0))
-            for name in (*_SERIES, "diagnostics"):
+            for name in (*_series(f), "diagnostics"):
                 sg.create_dataset(f"lengths/{name}", data=np.int64(0))
         self._start()
 
@@ -346,7 +384,7 @@ class Writer:
                         src.copy(src[name], dst, name=name)
                     for k, v in src.attrs.items():
                         dst.attrs[k] = v
-                    for key, names in _SERIES.items():
+                    for key, names in _series(dst).items():
                         for ds in names:
                             if ds in dst:
                                 dst[ds].resize(ck.lengths[key], axis=0)
@@ -398,6 +436,11 @@ class Writer:
         self._append(self.f["gauges/t"], t)
         self._append(self.f["gauges/eta"], eta)
 
+    def observable(self, name: str, t: np.ndarray, value: np.ndarray) -> None:
+        """Append samples of the observable ``name``: t (T,) s, value (T, ...)."""
+        self._append(self.f[f"observables/{name}/t"], t)
+        self._append(self.f[f"observables/{name}/value"], value)
+
     def probes(self, t: np.ndarray, pressure: np.ndarray) -> None:
         """Append probe samples: t (T,) s, pressure (T, P) Pa."""
         self._append(self.f["probes/t"], t)
@@ -416,17 +459,20 @@ class Writer:
                    wall_time_s: float) -> None:
         """Record the state at the end of a chunk, after that chunk's data were appended.
 
-        ``state`` maps :data:`STATE_FIELDS` to arrays (stored in the file's state dtype, which
-        must be theirs: nothing is rounded). Writes the slot not pointed at, flushes, then
-        flips ``/checkpoint/current`` and flushes again (see the module docstring).
+        ``state`` maps each state leaf's path to its array (stored in the dtype the file
+        declared for it, which must be its own: nothing is rounded). Writes the slot not
+        pointed at, flushes, then flips ``/checkpoint/current`` and flushes again (see the
+        module docstring).
         """
         ck = self.f["checkpoint"]
         slot = 1 - int(ck["current"][()]) if int(ck["current"][()]) >= 0 else 0
         g = ck[f"slot{slot}"]
-        for name in STATE_FIELDS:
-            a = np.asarray(state[name])
-            if name not in g and a.size == 0:
-                continue  # an older file without the (empty) paddle state
+        unknown = [k for k in state if k not in g]
+        if unknown:
+            raise KeyError(f"checkpoint: state leaf {unknown[0]!r} was not declared when the "
+                           "file was created")
+        for name, a in state.items():
+            a = np.asarray(a)
             if a.dtype != g[name].dtype:
                 raise TypeError(f"checkpoint {name}: {a.dtype} is not the file's {g[name].dtype}")
             g[name][...] = a
@@ -439,7 +485,7 @@ class Writer:
         g["neighbors_reference"][...] = np.asarray(neighbors_reference)
         g["cell_capacity"][()] = -1 if cell_capacity is None else int(cell_capacity)
         g["wall_time_s"][()] = float(wall_time_s)
-        for name, names in _SERIES.items():
+        for name, names in _series(self.f).items():
             g[f"lengths/{name}"][()] = self.f[names[0]].shape[0] if names[0] in self.f else 0
         diag = [ds.shape[0] for ds in self.f["diagnostics"].values()]
         g["lengths/diagnostics"][()] = min(diag) if diag else 0

@@ -33,6 +33,8 @@ from jaxmps.models import (
     SURFACE_TEST,
     WARM_START,
 )
+from jaxmps.observables import OBSERVABLE
+from jaxmps.wavemaker import PADDLE_SIGNAL
 
 __all__ = [
     "SCHEMA",
@@ -168,6 +170,9 @@ SCHEMA: dict[str, Key] = {
         # output
         _k("output.frame_interval", float, 0.1, "s", "interval between saved frames (0: none)",
            0.0, 1e5),
+        _k("output.observables", list, [], "-",
+           "observables recorded at every sample into /observables/NAME ('energy': fluid "
+           "kinetic and potential energy, J/m)", choices=OBSERVABLE, item_type=str),
         # tank geometry
         _k("tank.length", float, 1.0, "m", "inner length of the tank", 0.0, 100.0, lo_open=True,
            types=TANKS),
@@ -196,6 +201,9 @@ SCHEMA: dict[str, Key] = {
            types=("flume",)),
         _k("wavemaker.kind", str, "piston", "-", "paddle type", choices=("piston", "flap"),
            types=("flume",)),
+        _k("wavemaker.signal", str, "regular", "-",
+           "paddle signal: 'regular' (the wave.* regular wave, first or second order)",
+           choices=PADDLE_SIGNAL, types=("flume",)),
         _k("wavemaker.absorption", bool, False, "-",
            "active absorption of returning waves at the paddle (piston; tuned to wave.period)",
            types=("flume",)),
@@ -249,6 +257,16 @@ def _coerce(key: Key, value: Any) -> Any:
     elif key.type is list:
         if not isinstance(value, list):
             raise SceneError(f"{name}: {value!r} is not a list")
+        if key.item_type is str:
+            for v in value:
+                if not isinstance(v, str):
+                    raise SceneError(f"{name}: {v!r} in {value!r} is not a string")
+                if key.choices is not None and v not in key.choices:
+                    allowed = ", ".join(repr(c) for c in key.choices)
+                    raise SceneError(f"{name}: {v!r} is not one of {allowed}")
+            if len(set(value)) != len(value):
+                raise SceneError(f"{name}: {value!r} names an observable twice")
+            return list(value)
         if key.name == "probes.points":
             out = []
             for p in value:
@@ -526,9 +544,10 @@ def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) ->
         raise SceneError(f"output.frame_interval: {v['output.frame_interval']!r} s is shorter "
                          f"than time.dt = {v['time.dt']!r} s (0 disables frames)")
     fi, gi = v["output.frame_interval"], v["gauges.interval"]
-    if (v["gauges.x"] or v["probes.points"]) and fi > 0 and abs(fi / gi - round(fi / gi)) > 1e-6:
+    sampled = v["gauges.x"] or v["probes.points"] or v["output.observables"]
+    if sampled and fi > 0 and abs(fi / gi - round(fi / gi)) > 1e-6:
         raise SceneError(f"output.frame_interval: {fi!r} s is not a whole multiple of "
-                         f"gauges.interval = {gi!r} s")
+                         f"gauges.interval = {gi!r} s (the sampling interval)")
     if v["gauges.interval"] < v["time.dt"]:
         raise SceneError(f"gauges.interval: {v['gauges.interval']!r} s is shorter than time.dt = "
                          f"{v['time.dt']!r} s")
@@ -755,6 +774,9 @@ def _allowed(key: Key) -> str:
     if key.type is str:
         return "text"
     if key.type is list:
+        if key.item_type is str:
+            names = ", ".join(f"`{_toml_value(c)}`" for c in key.choices or ())
+            return f"list of names: {names}"
         return "list of [x, z] points" if key.item_type is list else "list of numbers"
     if key.lo is None and key.hi is None:
         return "any"

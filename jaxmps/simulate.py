@@ -35,10 +35,10 @@ import jax.numpy as jnp
 import numpy as np
 from jax_md import partition
 
-from jaxmps.io import STATE_FIELDS, Checkpoint
+from jaxmps.io import Checkpoint
 from jaxmps.pressure import SolverWarning
 from jaxmps.scene import Scene, from_toml
-from jaxmps.state import Params, State
+from jaxmps.state import Params, State, flatten_state, unflatten_state
 from jaxmps.step import Model, default_params, model_for, static_key
 from jaxmps.trajectory import trajectory
 
@@ -69,6 +69,9 @@ class RunResult:
     capacity: int
     frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
     cg_nonconverged: int = 0  # steps whose CG solve stopped at cg_maxiter above cg_tol
+    # output.observables by name: (t (T,) s, value (T, ...)), from t = 0 (the continuation only
+    # for a resumed Runner.run; the whole run from resume()).
+    observables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
 def _chunk(step, sample, state: State, params: Params, nbrs, n_samples: int, inner_steps: int):
@@ -155,14 +158,13 @@ class Runner:
         m = self.model
         cfg = self.config
         if resume is not None:
-            state = State(**{k: jnp.asarray(v) for k, v in resume.state.items()})
-            if state.position.shape != (m.n, 2) or state.position.dtype != m.dtype:
-                raise ValueError(f"checkpoint: position {state.position.shape} "
-                                 f"{state.position.dtype} does not fit the scene's "
-                                 f"({m.n}, 2) {jnp.dtype(m.dtype)}")
-            if state.paddle.shape != (m.paddle_state_size,):
-                raise ValueError(f"checkpoint: paddle state {state.paddle.shape} does not fit "
-                                 f"the scene's ({m.paddle_state_size},) (wavemaker.absorption)")
+            pos = np.asarray(resume.state["position"])
+            if pos.shape != (m.n, 2) or pos.dtype != m.dtype:
+                raise ValueError(f"checkpoint: position {pos.shape} {pos.dtype} does not fit "
+                                 f"the scene's ({m.n}, 2) {jnp.dtype(m.dtype)}")
+            template = m.state_template(default_params(cfg, m.dtype))
+            state = unflatten_state(template, {k: jnp.asarray(v)
+                                               for k, v in resume.state.items()})
             if params is None:
                 params = Params(**{k: jnp.asarray(v, m.dtype) for k, v in resume.params.items()})
         params = params if params is not None else default_params(cfg, m.dtype)
@@ -200,7 +202,12 @@ class Runner:
         g_eta: list[np.ndarray] = []
         p_t: list[np.ndarray] = []
         p_p: list[np.ndarray] = []
+        obs: dict[str, tuple[list[np.ndarray], list[np.ndarray]]] = {
+            k: ([], []) for k in cfg.output.observables}
         if resume is None:
+            for k, (ts, vs) in obs.items():
+                ts.append(np.array([t_start]))
+                vs.append(raw0[k][None])
             if "gauges" in raw0:
                 g_t.append(np.array([t_start]))
                 g_eta.append(np.zeros((1, raw0["gauges"].shape[0])))
@@ -228,6 +235,8 @@ class Runner:
                     writer.gauges(g_t[0], g_eta[0])
                 if "probes" in raw0:
                     writer.probes(p_t[0], p_p[0])
+                for k, (ts, vs) in obs.items():
+                    writer.observable(k, ts[0], vs[0])
                 writer.flush()
 
         t0 = time.perf_counter()
@@ -292,13 +301,18 @@ class Runner:
                 p_p.append(np.asarray(samples["probes"]))
                 if writer is not None:
                     writer.probes(t_s, np.asarray(samples["probes"]))
+            for k, (ts, vs) in obs.items():
+                ts.append(t_s)
+                vs.append(np.asarray(samples[k]))
+                if writer is not None:
+                    writer.observable(k, t_s, vs[-1])
             if frames_on:
                 save_frame(state)
             done += ns
             wall = time.perf_counter() - t0
             if writer is not None:
                 writer.diagnostics(d)
-                writer.checkpoint({k: np.asarray(getattr(state, k)) for k in STATE_FIELDS},
+                writer.checkpoint({k: np.asarray(v) for k, v in flatten_state(state).items()},
                                   np.asarray(nbrs.idx), np.asarray(nbrs.reference_position),
                                   nbrs.cell_list_capacity, wall_offset + wall)
             if progress is not None:
@@ -318,7 +332,9 @@ class Runner:
             probe_pressure=np.concatenate(p_p) if p_p else np.zeros((0, 0)),
             diagnostics=diag, state=state, n_steps=int(state.step), wall_time_s=wall,
             n_particles=m.n, reallocations=reallocations, capacity=int(nbrs.max_occupancy),
-            frames=frames, cg_nonconverged=nonconverged)
+            frames=frames, cg_nonconverged=nonconverged,
+            observables={k: (np.concatenate(ts), np.concatenate(vs))
+                         for k, (ts, vs) in obs.items() if ts})
 
 
 _RUNNERS: OrderedDict[str, Runner] = OrderedDict()
@@ -359,7 +375,12 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
     if out is not None:
         attrs = {"jaxmps_version": __version__, "jax_version": jax.__version__,
                  "backend": jax.default_backend(), "n_particles": m.n, "n_steps": 0,
-                 "wall_time_s": 0.0, "dt": m.dt, "length_effective": m.particles.length}
+                 "wall_time_s": 0.0, "dt": m.dt, "length_effective": m.particles.length,
+                 "cg_nonconverged": 0}
+        template = m.state_template(params)
+        shapes = {k: (v.shape, v.dtype) for k, v in flatten_state(template).items()}
+        sampled = jax.eval_shape(runner.model.make_sample(), template)
+        observables = {k: (sampled[k].shape, sampled[k].dtype) for k in cfg.output.observables}
         writer = Writer(out, m.kind, KINDS_JSON, scene.to_toml(), attrs,
                         gauge_x=np.asarray(cfg.gauges.x) if cfg.gauges is not None else None,
                         probe_points=np.asarray(cfg.probes.points)
@@ -367,7 +388,7 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
                         dtype=np.dtype(m.dtype), diagnostics=runner.diagnostic_dtypes(),
                         params={"delta": np.asarray(params.delta),
                                 "stroke_gain": np.asarray(params.stroke_gain)},
-                        paddle_size=m.paddle_state_size)
+                        state_shapes=shapes, observables=observables)
     try:
         result = runner.run(params, duration=cfg.time.duration, writer=writer,
                             progress=progress, keep_frames=keep_frames)
@@ -427,9 +448,12 @@ def resume(path: str | Path,
 
         g_t, g_eta = series("gauges", 0)
         p_t, p_p = series("probes", 0)
+        observables = {k: (f[f"observables/{k}/t"][: n[f"observables/{k}"]],
+                           f[f"observables/{k}/value"][: n[f"observables/{k}"]])
+                       for k in f.get("observables", {})}
         diag = {k: v[: n["diagnostics"]] for k, v in f["diagnostics"].items()}
     return RunResult(gauge_t=g_t, gauge_eta=g_eta, gauge_raw0=part.gauge_raw0, probe_t=p_t,
                      probe_pressure=p_p, diagnostics=diag, state=part.state,
                      n_steps=part.n_steps, wall_time_s=wall, n_particles=part.n_particles,
                      reallocations=part.reallocations, capacity=part.capacity,
-                     cg_nonconverged=n_bad_cg)
+                     cg_nonconverged=n_bad_cg, observables=observables)

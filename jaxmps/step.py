@@ -45,6 +45,7 @@ from jaxmps.config import Config
 from jaxmps.geometry import Kind, Particles, build, column_top
 from jaxmps.kernel import lattice_constants
 from jaxmps.neighbors import NeighborPlan, make_plan
+from jaxmps.observables import OBSERVABLE
 from jaxmps.pressure import cg_solve, make_operator
 from jaxmps.scene import Scene
 from jaxmps.state import Diagnostics, Params, State
@@ -75,6 +76,10 @@ def dtype_of(scene: Scene | Config):
                 "`with jax.enable_x64(True):` (the command line does this itself)")
         return jnp.float64
     return jnp.float32
+
+
+class _Pairless(NamedTuple):
+    idx: Array
 
 
 class Pairs(NamedTuple):
@@ -144,7 +149,8 @@ class Model:
 
     @property
     def paddle_state_size(self) -> int:
-        """Length of State.paddle: ActiveAbsorption.state_size with active absorption, else 0."""
+        """Numbers in State.paddle: ActiveAbsorption.state_size with active absorption, else
+        0 (then State.paddle is None)."""
         absorbing = self.paddle is not None and self.paddle.absorption is not None
         return self.paddle.absorption.state_size if absorbing else 0
 
@@ -197,8 +203,15 @@ class Model:
                       pressure=jnp.asarray(pressure, self.dtype),
                       pressure_prev=jnp.asarray(pressure, self.dtype), n_prev=n,
                       time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32),
-                      paddle=jnp.zeros(self.paddle_state_size, self.dtype))
+                      paddle=(self.paddle.absorption.initial_state(self.dtype)
+                              if self.paddle_state_size else None))
         return state
+
+    def state_template(self, params: Params) -> State:
+        """The state's shapes and dtypes (``jax.ShapeDtypeStruct`` leaves) without allocating
+        a neighbour list: what a checkpoint declares and a resumed state must fit."""
+        one = _Pairless(idx=jnp.full((self.n, 1), self.n, jnp.int32))  # no pairs: shapes only
+        return jax.eval_shape(lambda p: self.initial_state(p, nbrs=one), params)
 
     # -- sub-steps ----------------------------------------------------------------------------
     def make_predictor(self):
@@ -244,7 +257,7 @@ class Model:
                 x1, u1 = paddle.first_harmonic(tk, params.stroke_gain)
                 paddle_state = awas.update(state.paddle, eta_m - awas.reading0, x1, u1,
                                            state.step, params.stroke_gain, dt)
-                correction = (paddle_state[0], paddle_state[1])
+                correction = (paddle_state.x_c, paddle_state.u_c)
             if paddle is not None:
                 pos_m, vel_m = paddle.place(base, t1, params.stroke_gain, correction)
                 u_star = u_star.at[moving].set(vel_m)
@@ -427,14 +440,15 @@ class Model:
                 max_speed=jnp.max(jnp.where(fluid, jnp.sqrt(jnp.sum(u_new**2, axis=1)), 0.0)),
                 min_distance=min_d,
                 n_bad=jnp.sum(bad),
-                paddle_offset=pr.paddle_state[0] if awas else None,
+                paddle_offset=pr.paddle_state.x_c if awas else None,
             )
             return new, nbrs, diag
 
         return step
 
     def make_sample(self):
-        """Return sample(state) -> dict of raw gauge readings (G,) m and probe pressures (P,)."""
+        """Return sample(state) -> dict of raw gauge readings ``gauges`` (G,) m, probe
+        pressures ``probes`` (P,) Pa and each of ``output.observables`` by its name."""
         cfg = self.config
         fluid = jnp.asarray(self.fluid_np)
         has_p = jnp.asarray(self.pressure_np)
@@ -443,6 +457,7 @@ class Model:
         pts = jnp.asarray(cfg.probes.points, self.dtype) if cfg.probes is not None else None
         width = cfg.gauges.width if cfg.gauges is not None else None
         re_n = self.re_n
+        extra = {name: OBSERVABLE[name](self) for name in cfg.output.observables}
 
         def sample(state: State) -> dict[str, Array]:
             out: dict[str, Array] = {}
@@ -451,6 +466,8 @@ class Model:
             if pts is not None:
                 out["probes"] = gauges_mod.probe_pressure(state.position, state.pressure, has_p,
                                                           pts, re_n)
+            for name, observe in extra.items():
+                out[name] = observe(state)
             return out
 
         return sample

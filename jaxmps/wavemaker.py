@@ -29,8 +29,8 @@ integrated into a drifting paddle, and reflected harmonics are left alone. The n
 applied to X_c minus its mean over the last period (a slow displacement spreads away as a long
 wave and raises nothing locally). X_c is pulled back to zero over 4 T (drift) and clipped to
 +-S0/2 (what absorbing a fully reflected wave takes at gain 1). It moves the paddle only: its
-state [X_c, U_c, eta_in history, X_c history] is carried in :class:`~jaxmps.state.State`
-``paddle``.
+state (:class:`~jaxmps.state.AbsorptionState`: X_c, U_c, the eta_in and X_c histories) is
+carried in :class:`~jaxmps.state.State` ``paddle``.
 """
 
 from __future__ import annotations
@@ -43,8 +43,16 @@ from jax import Array
 
 from jaxmps import wavetheory
 from jaxmps.config import WaveConfig, WavemakerConfig
+from jaxmps.registry import Registry
+from jaxmps.state import AbsorptionState
 
-__all__ = ["ActiveAbsorption", "Paddle", "make_paddle"]
+__all__ = ["ActiveAbsorption", "PADDLE_SIGNAL", "Paddle", "make_paddle"]
+
+PADDLE_SIGNAL = Registry(
+    "wavemaker.signal",
+    "the paddle's motion at the still-water level: fn(paddle: Paddle, t () s, gain ()) -> "
+    "(X m, dX/dt m/s); the paddle's constants (omega, amp1, amp2, ramp_time, depth) are "
+    "set from the wave keys at gain 1")
 
 
 def _ramp(t: Array, ramp_time: float) -> tuple[Array, Array]:
@@ -91,12 +99,18 @@ class ActiveAbsorption:
 
     @property
     def state_size(self) -> int:
-        """Length of the paddle state: X_c, U_c and two ring buffers of n_mean steps."""
+        """Numbers in the paddle state: X_c, U_c and two ring buffers of n_mean steps."""
         return 2 + 2 * self.n_mean
 
-    def update(self, paddle_state: Array, eta_m: Array, x1: Array, u1: Array, step: Array,
-               stroke_gain: Array, dt: float) -> Array:
-        """Advance the paddle state (state_size,) from level k = ``step`` to k + 1.
+    def initial_state(self, dtype) -> AbsorptionState:
+        """The state at rest: no correction, empty histories."""
+        return AbsorptionState(x_c=jnp.zeros((), dtype), u_c=jnp.zeros((), dtype),
+                               eta_in=jnp.zeros(self.n_mean, dtype),
+                               x_hist=jnp.zeros(self.n_mean, dtype))
+
+    def update(self, paddle_state: AbsorptionState, eta_m: Array, x1: Array, u1: Array,
+               step: Array, stroke_gain: Array, dt: float) -> AbsorptionState:
+        """Advance the paddle state from level k = ``step`` to k + 1.
 
         ``eta_m`` (m): the gauge's elevation at level k (time t = k dt); ``x1`` (m), ``u1``
         (m/s): the ramped first-harmonic target displacement and velocity at t;
@@ -105,8 +119,8 @@ class ActiveAbsorption:
         consistent when the clip acts.
         """
         nb = self.n_mean
-        xc, uc = paddle_state[0], paddle_state[1]
-        e_buf, x_buf = paddle_state[2:2 + nb], paddle_state[2 + nb:]
+        xc, uc = paddle_state.x_c, paddle_state.u_c
+        e_buf, x_buf = paddle_state.eta_in, paddle_state.x_hist
         t = step.astype(eta_m.dtype) * dt
         i = jnp.mod(step, nb)
         x_buf = x_buf.at[i].set(xc)
@@ -124,8 +138,7 @@ class ActiveAbsorption:
         e1 = (2.0 / nb) * (c * jnp.cos(phase[i]) + s * jnp.sin(phase[i]))
         uc_new = -self.gain * on * e1 - xc / self.tau_drift
         xc_new = jnp.clip(xc + dt * uc_new, -self.clip, self.clip)
-        head = jnp.stack([xc_new, (xc_new - xc) / dt])
-        return jnp.concatenate([head, e_buf, x_buf])
+        return AbsorptionState(x_c=xc_new, u_c=(xc_new - xc) / dt, eta_in=e_buf, x_hist=x_buf)
 
 
 @dataclass(frozen=True)
@@ -139,6 +152,7 @@ class Paddle:
     ramp_time: float  # s
     depth: float  # m, flap hinge-to-SWL distance
     absorption: ActiveAbsorption | None = None
+    signal_name: str = "regular"  # an entry of PADDLE_SIGNAL
 
     @property
     def max_travel(self) -> float:
@@ -156,15 +170,9 @@ class Paddle:
         return r * s, dr * s + r * ds
 
     def signal(self, t: Array, gain: Array) -> tuple[Array, Array]:
-        """Paddle displacement X(t) (m) and velocity dX/dt (m/s) at the still-water level."""
-        w = self.omega
-        s = gain * self.amp1 * jnp.sin(w * t) + gain**2 * self.amp2 * jnp.sin(2 * w * t)
-        ds = gain * self.amp1 * w * jnp.cos(w * t) + gain**2 * self.amp2 * 2 * w * jnp.cos(
-            2 * w * t)
-        if self.ramp_time <= 0:
-            return s, ds
-        r, dr = _ramp(t, self.ramp_time)
-        return r * s, dr * s + r * ds
+        """Paddle displacement X(t) (m) and velocity dX/dt (m/s) at the still-water level:
+        the registered signal ``self.signal_name`` (``wavemaker.signal``)."""
+        return PADDLE_SIGNAL[self.signal_name](self, t, gain)
 
     def _flap_angle(self, x: Array, dx: Array) -> tuple[Array, Array]:
         """Flap hinged at the bed (0, 0): angle theta (rad) with tan(theta) = X / h, and its
@@ -230,6 +238,20 @@ class Paddle:
         return pos, vel
 
 
+@PADDLE_SIGNAL.register("regular")
+def regular_signal(paddle: Paddle, t: Array, gain: Array) -> tuple[Array, Array]:
+    """The regular wave's first harmonic (gain amp1) and Madsen's second (gain^2 amp2), under
+    the raised-cosine ramp."""
+    w = paddle.omega
+    s = gain * paddle.amp1 * jnp.sin(w * t) + gain**2 * paddle.amp2 * jnp.sin(2 * w * t)
+    ds = gain * paddle.amp1 * w * jnp.cos(w * t) + gain**2 * paddle.amp2 * 2 * w * jnp.cos(
+        2 * w * t)
+    if paddle.ramp_time <= 0:
+        return s, ds
+    r, dr = _ramp(t, paddle.ramp_time)
+    return r * s, dr * s + r * ds
+
+
 def absorption_constants(case: wavetheory.WaveCase, x: float, width: float, amp1: float,
                          ramp_time: float, dt: float, reading0: float = 0.0
                          ) -> ActiveAbsorption:
@@ -271,4 +293,5 @@ def make_paddle(wave: WaveConfig, wavemaker: WavemakerConfig, dt: float,
                                           wavemaker.absorption_width, amp1, ramp_time, dt,
                                           reading0)
     return Paddle(kind=kind, omega=float(case.omega), amp1=float(amp1), amp2=float(amp2),
-                  ramp_time=ramp_time, depth=float(case.depth), absorption=absorption)
+                  ramp_time=ramp_time, depth=float(case.depth), absorption=absorption,
+                  signal_name=wavemaker.signal)

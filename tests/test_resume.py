@@ -19,6 +19,9 @@ import pytest
 from jaxmps.cli import main
 from jaxmps.io import STATE_FIELDS, Writer, open_read, read_checkpoint
 
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
+
 SETS = ["--set", "flume.length=3.0", "--set", "flume.depth=0.3",
         "--set", "particles.spacing=0.05", "--set", "time.dt=0.002",
         "--set", "wave.height=0.05", "--set", "wave.period=1.0",
@@ -41,10 +44,11 @@ def checkpoint_step(path) -> int:
         return -1
 
 
+@pytest.mark.slow
 def test_sigkill_mid_run_then_resume_matches_the_uninterrupted_run(tmp_path):
     killed = tmp_path / "killed.h5"
     ref = tmp_path / "ref.h5"
-    proc = subprocess.Popen([sys.executable, "-m", "jaxmps", "run", "stokes2", *SETS, "--out",
+    proc = subprocess.Popen([sys.executable, "-m", "jaxmps", "run", SEED, *SETS, "--out",
                              str(killed), "--quiet"], cwd=tmp_path, stderr=subprocess.PIPE,
                             text=True)
     seen: list[int] = []
@@ -62,7 +66,7 @@ def test_sigkill_mid_run_then_resume_matches_the_uninterrupted_run(tmp_path):
 
     watcher = threading.Thread(target=kill_after_two_chunks)
     watcher.start()
-    assert main(["run", "stokes2", *SETS, "--out", str(ref), "--quiet"]) == 0
+    assert main(["run", SEED, *SETS, "--out", str(ref), "--quiet"]) == 0
     watcher.join()
     proc.wait(timeout=60)
     assert seen and proc.returncode == -signal.SIGKILL, (proc.returncode, proc.stderr.read())
@@ -98,6 +102,7 @@ def test_sigkill_mid_run_then_resume_matches_the_uninterrupted_run(tmp_path):
         assert f.attrs["wall_time_s"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("absorption", [False, True])
 def test_resume_after_an_exception_returns_the_whole_run(tmp_path, absorption):
     """Python API: a run stopped by an exception in its progress callback keeps its file;
@@ -111,7 +116,7 @@ def test_resume_after_an_exception_returns_the_whole_run(tmp_path, absorption):
     over = dict(parse_override(s) for s in SETS[1::2])
     if absorption:
         over["wavemaker.absorption"] = True
-    scene = load_scene("stokes2", over)
+    scene = load_scene(SEED, over)
     full = simulate(scene)
     out = tmp_path / "stopped.h5"
 
@@ -134,10 +139,14 @@ def test_resume_after_an_exception_returns_the_whole_run(tmp_path, absorption):
     assert np.abs(res.gauge_eta - full.gauge_eta).max() <= 1e-5 * np.abs(full.gauge_eta).max()
     assert np.array_equal(res.gauge_eta, full.gauge_eta)
     assert np.array_equal(np.asarray(res.state.position), np.asarray(full.state.position))
-    assert np.array_equal(np.asarray(res.state.paddle), np.asarray(full.state.paddle))
-    assert res.state.paddle.size == (2 + 2 * 500 if absorption else 0)  # T / dt = 500
     if absorption:
-        assert np.abs(np.asarray(full.state.paddle)[2:]).max() > 0.0  # a history to restore
+        for k in ("x_c", "u_c", "eta_in", "x_hist"):
+            assert np.array_equal(np.asarray(getattr(res.state.paddle, k)),
+                                  np.asarray(getattr(full.state.paddle, k))), k
+        assert res.state.paddle.eta_in.size == 500  # T / dt = 500
+        assert np.abs(np.asarray(full.state.paddle.eta_in)).max() > 0.0  # a history to restore
+    else:
+        assert res.state.paddle is None and full.state.paddle is None
     for k, v in full.diagnostics.items():
         assert np.array_equal(res.diagnostics[k], v), k
 
@@ -187,12 +196,14 @@ def test_checkpoint_round_trips_exactly(tmp_path, dtype, bits):
              for k in STATE_FIELDS[:5]}
     state["time"] = np.asarray(floats(()), dtype)
     state["step"] = np.int32(123456)
-    state["paddle"] = floats((7,))  # the active absorption's state
+    state["paddle/x_c"] = floats(())  # a component's nested leaves (the active absorption)
+    state["paddle/eta_in"] = floats((7,))
     idx = rng.integers(0, n + 1, size=(n, 9)).astype(np.int32)
     path = tmp_path / "c.h5"
+    shapes = {k: (np.shape(v), np.asarray(v).dtype) for k, v in state.items()}
     w = Writer(path, np.zeros(n, np.int8), "{}", 'type = "tank"\n', {}, gauge_x=np.array([0.5]),
                dtype=dtype, params={"delta": dtype(0.05), "stroke_gain": dtype(1.0)},
-               paddle_size=7)
+               state_shapes=shapes)
     w.gauge_raw0(np.asarray([0.4375], dtype))
     w.checkpoint(state, idx, state["position"], 17, 1.25)
     with pytest.raises(TypeError, match="position"):  # no silent rounding
@@ -201,7 +212,8 @@ def test_checkpoint_round_trips_exactly(tmp_path, dtype, bits):
     w.close()
     with h5py.File(path) as f:
         ck = read_checkpoint(f)
-    for k in STATE_FIELDS:
+    assert sorted(ck.state) == sorted(state)
+    for k in state:
         assert ck.state[k].dtype == np.asarray(state[k]).dtype, k
         assert ck.state[k].tobytes() == np.asarray(state[k]).tobytes(), k  # bit for bit
     assert np.array_equal(ck.neighbors_idx, idx) and ck.cell_capacity == 17
