@@ -36,6 +36,7 @@ from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
 from jaxmps.rollout import make_rollout  # noqa: E402
 from jaxmps.simulate import Runner  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
+from jaxmps.trajectory import trajectory  # noqa: E402
 
 
 def best(f, repeat: int) -> float:
@@ -68,17 +69,12 @@ def rebuild_counter(scene, model, capacity: int):
                                 extra_capacity=max(0, capacity - 1))
     n = int(round(scene["time.duration"] / model.dt))
 
+    run = trajectory(step, lambda s: (), n, 1)
+
     def member(p):
         s = model.initial_state(p, nbrs=nbrs0)
-
-        def body(c, _):
-            s, nb = c
-            s2, nb2, _ = step(s, p, nb)
-            changed = jnp.any(nb2.reference_position != nb.reference_position)
-            return (s2, nb2), changed
-
-        _, ch = jax.lax.scan(body, (s, nbrs0), None, length=n)
-        return ch
+        _, (_, d) = run((s, nbrs0), p)
+        return d.rebuilt.reshape(-1)  # the step's own flag: the list was rebuilt
 
     counted = jax.jit(jax.vmap(member))
     return lambda batch: int(np.asarray(counted(batch)).any(axis=0).sum())

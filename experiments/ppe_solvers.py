@@ -36,6 +36,7 @@ from jaxmps.operators import gather  # noqa: E402
 from jaxmps.pressure import PPEOperator, cg_solve  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
+from jaxmps.trajectory import trajectory  # noqa: E402
 
 
 def two_level(op: PPEOperator, position: Array, block: tuple[float, float], reach: float,
@@ -107,14 +108,10 @@ def capture_systems(scene, seconds: float, count: int):
     nbrs = model.plan.allocate(state.position)
     steps = int(round(seconds / model.dt))
 
-    def body(c, _):
-        s, nb = c
-        s, nb, d = step(s, params, nb)
-        return (s, nb), d.cg_iterations
-
     t0 = time.perf_counter()
-    (state, nbrs), its = jax.jit(lambda c: jax.lax.scan(body, c, None, length=steps))(
-        (state, nbrs))
+    (state, nbrs), (_, d) = jax.jit(trajectory(step, lambda s: (), steps, 1))((state, nbrs),
+                                                                              params)
+    its = d.cg_iterations
     jax.block_until_ready(state)
     print(f"ran {steps} steps in {time.perf_counter() - t0:.0f} s, "
           f"mean CG {float(np.mean(np.asarray(its))):.1f}; overflow "

@@ -49,8 +49,10 @@ from _common import save_figure, write_refit, write_result  # noqa: E402
 
 from jaxmps import load_scene, wavetheory  # noqa: E402
 from jaxmps.gauges import column_mass  # noqa: E402
+from jaxmps.observables import OBSERVABLE  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
+from jaxmps.trajectory import trajectory  # noqa: E402
 
 # The flume's numerics (the linear_amplitude probes): l0 = 0.032 m, dt = 4 ms, c = 50 m/s,
 # delta = 0.005. Any of them can be changed with --set.
@@ -196,13 +198,9 @@ def main() -> None:
         delta=jnp.asarray(args.settle_delta, params.delta.dtype))
     if settle_steps:
         # Still water first: the lattice's compression transient decays before the wave starts.
-        def rest(c, _):
-            s, nb = c
-            s, nb, d = step(s, settle_params, nb)
-            return (s, nb), (d.max_speed, d.n_bad)
-
-        (state, nbrs), (vmax, bad) = jax.jit(lambda c: jax.lax.scan(
-            rest, c, None, length=settle_steps))((state, nbrs))
+        settle = trajectory(step, lambda s: (), settle_steps, 1)
+        (state, nbrs), (_, d) = jax.jit(settle)((state, nbrs), settle_params)
+        vmax, bad = d.max_speed.reshape(-1), d.n_bad.reshape(-1)
         if bool(nbrs.did_buffer_overflow) or int(np.max(np.asarray(bad))) > 0:
             raise SystemExit("the still water did not settle: neighbour list overflow or "
                              "particles leaving the domain during --settle")
@@ -214,20 +212,19 @@ def main() -> None:
     rho = scene["physics.rho"]
     amp_u = g * k / omega / math.cosh(k * h)  # velocity scale of a unit-amplitude mode, 1/s
 
+    kinetic_potential = OBSERVABLE["energy"](model)  # [E_k, E_p] J/m, z = 0 at the bed
+
     def energies(s):
         """Fluid kinetic and potential energy (J/m, z = 0 at the bed) and the least-squares
         amplitude (m) of the mode's velocity shape in the particles' velocities."""
         u, r = s.velocity, s.position
-        m = rho * l0 * l0
-        ke = 0.5 * m * jnp.sum(jnp.where(fluid[:, None], u * u, 0.0))
-        pe = m * g * jnp.sum(jnp.where(fluid, r[:, 1], 0.0))
         # wavetheory.standing_wave_velocity at unit amplitude (z from the bed here), in jnp:
         # it is evaluated at the moving particles inside the scan.
         phi = amp_u * jnp.stack([-jnp.cosh(k * r[:, 1]) * jnp.sin(k * r[:, 0]),
                                  jnp.sinh(k * r[:, 1]) * jnp.cos(k * r[:, 0])], axis=1)
         phi = jnp.where(fluid[:, None], phi, 0.0)
         b = jnp.sum(u * phi) / jnp.sum(phi * phi)
-        return jnp.stack([ke, pe, b])
+        return jnp.concatenate([kinetic_potential(s), b[None]])
 
     settled_ke = float(energies(state)[0])  # J/m; replaced by the mode's velocity below
     vel = np.zeros((model.n, 2))
@@ -246,25 +243,18 @@ def main() -> None:
     every = max(1, int(round(args.interval / model.dt)))
     n_samples = int(round(args.duration / (every * model.dt)))
 
-    def inner(c, _):
-        s, nb = c
-        s, nb, d = step(s, params, nb)
-        return (s, nb), (d.cg_iterations, d.n_bad)
-
-    def outer(c, _):
-        c, (its, bad) = jax.lax.scan(inner, c, None, length=every)
-        s, nb = c
-        return c, (column_mass(s.position, fluid, xg, l0, width), energies(s), jnp.sum(its),
-                   jnp.max(bad), nb.did_buffer_overflow)
+    def observe(s):
+        return column_mass(s.position, fluid, xg, l0, width), energies(s)
 
     reading0 = np.asarray(column_mass(state.position, fluid, xg, l0, width))
     energy0 = np.asarray(energies(state), np.float64)
     t0 = time.perf_counter()
-    (state, nbrs), (readings, energy, its, bad, overflow) = jax.jit(
-        lambda c: jax.lax.scan(outer, c, None, length=n_samples))((state, nbrs))
+    run = jax.jit(trajectory(step, observe, n_samples, every))
+    (state, nbrs), ((readings, energy), d) = run((state, nbrs), params)
     jax.block_until_ready(readings)
     wall = time.perf_counter() - t0
-    if bool(np.any(np.asarray(overflow))):
+    its, bad = d.cg_iterations, d.n_bad
+    if bool(nbrs.did_buffer_overflow):
         raise SystemExit("neighbour list overflowed: rerun with a larger "
                          "solver.capacity_multiplier")
     if int(np.max(np.asarray(bad))) > 0:

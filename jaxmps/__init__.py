@@ -10,7 +10,8 @@ Public API: :func:`load_scene`, :func:`default_params`, :func:`simulate`, :func:
 __version__ = "0.1.0"
 
 from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
-from jaxmps.calibrate import Calibration, calibrate, calibrate_delta, calibrate_stroke  # noqa: E402
+from jaxmps.calibrate import calibrate, calibrate_delta, calibrate_stroke  # noqa: E402
+from jaxmps.optimize import Calibration  # noqa: E402
 from jaxmps.rollout import RolloutOverflowError, make_rollout, rollout  # noqa: E402
 from jaxmps.scene import Scene, SceneError, load_scene  # noqa: E402
 from jaxmps.simulate import Runner, RunResult, SimulationError, simulate  # noqa: E402

@@ -2,9 +2,11 @@
 ``jaxmps calibrate``.
 
 Owns argument parsing, error reporting at the edge (one line on stderr, exit status 2, before
-any file is created or changed), the progress bar and the end-of-run summary; the work is done
-by :mod:`jaxmps.simulate`. Exit status: 0 success, 1 a simulation that failed (blew up), 2 bad
-input or misuse, 130 interrupted (Ctrl-C; the file keeps a checkpoint to ``--resume`` from).
+any file is created or changed), warnings as one ``jaxmps: warning: ...`` line on stderr, the
+progress bar and the end-of-run summary; must not do the work itself: runs are
+:mod:`jaxmps.simulate`'s, calibrations :mod:`jaxmps.calibrate`'s. Exit status: 0 success, 1 a
+simulation that failed (blew up) or a calibration that did not converge, 2 bad input or misuse,
+130 interrupted (Ctrl-C; the file keeps a checkpoint to ``--resume`` from).
 
 Each subcommand is an ``_add_<name>(subparsers)`` function that declares its arguments and sets
 ``func``, the function that runs it; adding a subcommand is one more such function in
@@ -14,7 +16,9 @@ Each subcommand is an ``_add_<name>(subparsers)`` function that declares its arg
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -90,9 +94,82 @@ def _add_calibrate(sub) -> None:
 
 
 def _calibrate(args) -> int:
-    from jaxmps.calibrate import cli_main  # jax is imported only when the command runs
+    """``jaxmps calibrate``: every check before any work, each a one-line error (status 2);
+    status 1 when the fit did not converge."""
+    import json
 
-    return cli_main(args)
+    scene, status = _load(args.scene, args.sets)
+    if scene is None:
+        return status
+    cfg = scene.compile()
+    if cfg.type != "flume" or cfg.wavemaker is None:
+        return _fail(f"scene: {scene.name!r} has no wavemaker; calibrate needs a flume scene")
+    if cfg.gauges is None:
+        return _fail(f"gauges.x: scene {scene.name!r} has no gauges; calibrate needs one")
+    xs = list(cfg.gauges.x)
+    gauge = xs[0] if args.gauge is None else args.gauge
+    if not any(abs(gauge - x) < 1e-9 for x in xs):
+        return _fail(f"--gauge: {gauge!r} is not a gauge of the scene; allowed: one of "
+                     f"gauges.x = {xs!r} (m)")
+    for name, v, ok, allowed in (
+            ("--start-gain", args.start_gain, args.start_gain > 0, "> 0"),
+            ("--iterations", args.iterations, args.iterations >= 1, ">= 1"),
+            ("--tol", args.tol, 0 < args.tol < 1, "in (0, 1)"),
+            ("--members", args.members, args.members >= 1, "an integer >= 1"),
+            ("--spread", args.spread, 0 <= args.spread <= 0.1, "in [0, 0.1]"),
+            ("--target-height", args.target_height,
+             args.target_height is None or args.target_height > 0, "> 0 m")):
+        if not ok:
+            return _fail(f"{name}: {v!r}; allowed: {allowed}")
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not args.force:
+        return _fail(f"--out: {str(out)!r} exists (use --force to overwrite)")
+    if out is not None and not out.parent.exists():
+        return _fail(f"--out: directory {str(out.parent)!r} does not exist")
+    import jax  # only once the input is known good
+
+    from jaxmps.calibrate import calibrate_stroke
+    from jaxmps.estimators import height_window
+
+    try:
+        height_window(cfg, gauge)
+    except ValueError as err:
+        return _fail(err)
+    _warn(scene)
+    if cfg.solver.dtype == "float64":
+        jax.config.update("jax_enable_x64", True)
+    target = cfg.wave.height if args.target_height is None else args.target_height
+
+    def show(row: dict) -> None:
+        if args.quiet:
+            return
+        a = row["aux"]
+        note = "" if row.get("accepted", True) else "  rejected: loss rose, step halved"
+        se = f" +- {100 * a['height_se']:.2f}" if args.members > 1 else ""
+        print(f"iteration {row['iteration']:2d}: stroke_gain = "
+              f"{row['params']['stroke_gain']:.5f}  H = {a['height']:.5f} m "
+              f"({100 * a['height_error']:+.2f}{se} %)  loss = {row['loss']:.3e}  "
+              f"|grad| = {row['grad_norm']:.3e}  ({row['wall_s']:.1f} s){note}", flush=True)
+
+    with _warnings_as_lines():
+        res = calibrate_stroke(scene, gauge, target, start_gain=args.start_gain,
+                               iterations=args.iterations, tol=args.tol, progress=show,
+                               members=args.members, spread=args.spread)
+    last = [r for r in res.history if r.get("accepted", True)][-1]  # the fitted point
+    n_it = res.history[-1]["iteration"]
+    status = (f"converged in {n_it} iterations" if res.converged
+              else f"not converged after {n_it} iterations")
+    print(f"{scene.name}: stroke_gain = {float(res.params.stroke_gain):.5f} gives "
+          f"H = {last['aux']['height']:.5f} m at x = {gauge:g} m (target {target:g} m, "
+          f"{100 * last['aux']['height_error']:+.2f} %): {status}")
+    if out is not None:
+        doc = {"scene": scene.name, "gauge_x": gauge, "target_height": target,
+               "tol": args.tol, "start_gain": args.start_gain, "members": args.members,
+               "spread": args.spread, **res.to_dict()}
+        tmp = out.with_name(out.name + ".tmp")
+        tmp.write_text(json.dumps(doc, indent=2) + "\n")
+        tmp.replace(out)  # never a half-written file
+    return 0 if res.converged else 1
 
 
 def _add_plot(sub) -> None:
@@ -129,9 +206,37 @@ def _load(scene_arg: str, sets: list[str]):
         return None, _fail(err)
 
 
+def _warn_line(message) -> None:
+    """One ``jaxmps: warning: ...`` line on stderr (newlines folded), above a progress bar."""
+    from tqdm import tqdm
+
+    tqdm.write(f"jaxmps: warning: {' '.join(str(message).split())}", file=sys.stderr)
+
+
 def _warn(scene) -> None:
     for w in scene.warnings:
-        print(f"jaxmps: warning: {w}", file=sys.stderr)
+        _warn_line(w)
+
+
+@contextlib.contextmanager
+def _warnings_as_lines():
+    """Within: every :class:`~jaxmps.pressure.SolverWarning` (a pressure solve that stopped at
+    ``solver.cg_maxiter``) reaches stderr as one ``jaxmps: warning: ...`` line, however often
+    it is raised; other warnings are shown as usual."""
+    from jaxmps.pressure import SolverWarning
+
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, SolverWarning):
+                _warn_line(message)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.simplefilter("always", SolverWarning)
+        warnings.showwarning = show
+        yield
 
 
 class _Progress:
@@ -260,16 +365,18 @@ def _execute(args, scene, out: Path, resume: bool, start: int = 0,
     from jaxmps.simulate import SimulationError, simulate
     from jaxmps.simulate import resume as resume_run
 
-    if scene["solver.dtype"] == "float64":
+    cfg = scene.compile()
+    if cfg.solver.dtype == "float64":
         jax.config.update("jax_enable_x64", True)
     bar = None
     if not args.quiet:
-        bar = _Progress(scene.name, scene["time.duration"], scene.n_steps, start)
+        bar = _Progress(scene.name, cfg.time.duration, cfg.time.n_steps, start)
     try:
-        if resume:
-            result = resume_run(out, progress=bar)
-        else:
-            result = simulate(scene, out=out, progress=bar)
+        with _warnings_as_lines():
+            if resume:
+                result = resume_run(out, progress=bar)
+            else:
+                result = simulate(scene, out=out, progress=bar)
     except OutputError as err:
         if bar is not None:
             bar.close()
@@ -277,7 +384,7 @@ def _execute(args, scene, out: Path, resume: bool, start: int = 0,
     except SimulationError as err:
         if bar is not None:
             bar.close()
-        print(f"jaxmps: simulation failed: {err}", file=sys.stderr)
+        print(f"jaxmps: simulation failed: {' '.join(str(err).split())}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         if bar is not None:
@@ -293,9 +400,11 @@ def _execute(args, scene, out: Path, resume: bool, start: int = 0,
     pps = result.n_particles * result.n_steps / max(result.wall_time_s, 1e-9)
     cg = np.mean(d["cg_iterations"]) if len(d.get("cg_iterations", ())) else float("nan")
     again = f" (resumed at t = {start_time:.3f} s)" if resume else ""
+    bad_cg = (f", {result.cg_nonconverged} CG solve(s) not converged (solver.cg_maxiter = "
+              f"{cfg.solver.cg_maxiter})" if result.cg_nonconverged else "")
     print(f"{scene.name}: {result.n_particles} particles, {result.n_steps} steps{again}, "
           f"{result.wall_time_s:.1f} s wall ({pps:,.0f} particle-steps/s), "
-          f"CG {cg:.1f} iterations/step, output {out}")
+          f"CG {cg:.1f} iterations/step, output {out}{bad_cg}")
     if scene.type == "flume" and scene.has_gauges and len(result.gauge_t):
         _print_scores(scene, result.gauge_t, result.gauge_eta)
     return 0
@@ -303,11 +412,12 @@ def _execute(args, scene, out: Path, resume: bool, start: int = 0,
 
 def _print_scores(scene, t, eta) -> None:
     """Per gauge: wave height, R and RMSE against theory over its window, or why not."""
-    from jaxmps.analysis import score_gauges, wave_case, window
+    from jaxmps.analysis import score_gauges, window
 
-    period = wave_case(scene).period
+    cfg = scene.compile()
+    period = cfg.wave.period
     t_end = float(t[-1])
-    for g, x in enumerate(scene["gauges.x"]):
+    for g, x in enumerate(cfg.gauges.x if cfg.gauges is not None else ()):
         t0, _ = window(scene, x, t_end)
         if t_end - t0 < period:  # analysis.score_gauges needs one period in the window
             print(f"  gauge x = {x:g} m: not scored: the record ends at t = {t_end:.2f} s, the "

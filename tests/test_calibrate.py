@@ -1,5 +1,7 @@
-"""Calibration: the smooth wave height, the optax loop (log space, stop rules, overflow retry),
-a real rollout overflow, and the command line's bad input (exit 2, one line, no file)."""
+"""Calibration: the estimators (jaxmps.estimators), the one optimisation loop
+(jaxmps.optimize: log space, stop rules, step halving, the overflow retry), the problems
+(jaxmps.calibrate, on a fake flume), a real rollout overflow, and the command line's bad input
+(exit 2, one line, no file)."""
 
 import math
 
@@ -10,14 +12,9 @@ import optax
 import pytest
 
 from jaxmps import load_scene
-from jaxmps.calibrate import (
-    calibrate,
-    harmonic_height,
-    height_window,
-    incident_height,
-    wave_height,
-)
+from jaxmps.calibrate import calibrate
 from jaxmps.cli import main
+from jaxmps.estimators import harmonic_height, height_window, incident_height, wave_height
 from jaxmps.rollout import RolloutOverflowError, make_rollout
 from jaxmps.state import Params
 
@@ -212,6 +209,29 @@ def test_overflow_rebuilds_the_loss_with_more_capacity():
     res = calibrate(make_loss, _params(1.0), ("stroke_gain",), capacity=4, iterations=0,
                     resize=lambda p: 12)
     assert built == [4, 12] and res.capacity == 12 and len(res.history) == 1
+    # Without resize: jaxmps.rollout.with_capacity's growth (1.5 x + 2), at most `retries`.
+    built.clear()
+    res = calibrate(make_loss, _params(1.0), ("stroke_gain",), capacity=4, iterations=0)
+    assert built == [4, 8, 14] and res.capacity == 14
+    built.clear()
+    with pytest.raises(RolloutOverflowError):
+        calibrate(make_loss, _params(1.0), ("stroke_gain",), capacity=4, iterations=0,
+                  retries=1)
+    assert built == [4, 8]
+
+
+def test_the_old_names_still_import_from_calibrate():
+    import importlib
+
+    import jaxmps
+    from jaxmps import estimators, optimize
+
+    cal = importlib.import_module("jaxmps.calibrate")  # the module, not jaxmps.calibrate()
+
+    for name in ("harmonic_height", "height_window", "incident_height", "wave_height"):
+        assert getattr(cal, name) is getattr(estimators, name)
+    assert cal.Calibration is optimize.Calibration is jaxmps.Calibration
+    assert jaxmps.calibrate_stroke is cal.calibrate_stroke
 
 
 def test_bad_fit_and_nonpositive_start_are_refused():
@@ -297,11 +317,12 @@ def _fake_flume(monkeypatch, scene, height_of_gain, seen):
 
     cal = importlib.import_module("jaxmps.calibrate")  # the module, not jaxmps.calibrate()
 
-    xs = jnp.asarray(scene["gauges.x"])
-    n = round(scene["time.duration"] / scene["gauges.interval"])
-    t = (jnp.arange(n) + 1) * scene["gauges.interval"]
-    k = wavetheory.wavenumber(scene["wave.period"], scene["flume.depth"])
-    w = 2 * jnp.pi / scene["wave.period"]
+    cfg = scene.compile()
+    xs = jnp.asarray(cfg.gauges.x)
+    n = cfg.time.n_samples
+    t = (jnp.arange(n) + 1) * cfg.time.sample_interval
+    k = wavetheory.wavenumber(cfg.wave.period, cfg.geometry.depth, g=cfg.physics.g)
+    w = 2 * jnp.pi / cfg.wave.period
 
     def make_rollout(_scene, _cap, truncate_samples=None):
         def run(p):
@@ -310,7 +331,7 @@ def _fake_flume(monkeypatch, scene, height_of_gain, seen):
         return run
 
     monkeypatch.setattr(cal, "make_rollout", make_rollout)
-    monkeypatch.setattr(cal, "_forward_capacity", lambda _s, _m: (lambda p: 8))
+    monkeypatch.setattr(cal, "size_capacity", lambda _s, _p, _m=1.25: 8)
 
 
 def test_ensemble_calibration_fits_the_members_mean_height(monkeypatch):
