@@ -36,7 +36,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import result_path, write_result  # noqa: E402
 
-from jaxmps import load_scene, metrics, wavetheory  # noqa: E402
+from jaxmps import load_scene, metrics  # noqa: E402
 from jaxmps.analysis import window  # noqa: E402
 from jaxmps.batch import batch_params, batch_rollout  # noqa: E402
 from jaxmps.calibrate import calibrate_stroke, member_factors  # noqa: E402
@@ -160,8 +160,7 @@ def ensemble_check(scene, args, res, target: float, g: int) -> dict:
         xs = list(scene["gauges.x"])
         idx = [xs.index(v) for v in args.array]
         win = height_window(scene, max(args.array))
-        k = wavetheory.wavenumber(scene["wave.period"], scene["flume.depth"],
-                                  g=scene["physics.g"])
+        k = scene.compile().wave.case.k  # at the simulated depth, as calibrate_stroke
         hi = np.asarray([float(incident_height(jnp.asarray(e[:, idx]), args.array, k, *win))
                          for e in eta])
         out["height_incident"] = hi.tolist()

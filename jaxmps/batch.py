@@ -14,7 +14,7 @@ so the skin keeps its value (see ``experiments/batch_throughput.py`` for the mea
 Multi-host: call ``jax.distributed.initialize()`` first in every process (it reads SLURM or
 Open MPI variables); ``jax.devices()`` then lists every host's devices and
 :func:`batch_rollout` with ``devices=jax.devices()`` shards the batch over all of them. See
-the README ("Batches and many devices") for a SLURM launch.
+docs/gradients.md ("Batches and many devices") for a SLURM launch.
 """
 
 from __future__ import annotations

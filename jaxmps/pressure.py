@@ -16,12 +16,10 @@ reverse-mode gradients. By default (``solver.adjoint_symmetric``) the adjoint ru
 matvec, since A is symmetric whenever the neighbour list is (a full list; a rollout raises on
 overflow); otherwise on the transpose JAX derives from the matvec (a scatter-add: the same
 gradient to rounding, ``tests/test_pressure.py``, at a higher cost). The adjoint's tolerance is
-``solver.adjoint_tol`` (by default 10x ``solver.cg_tol``, 1e-4: against a 1e-5 adjoint it moves
-the small flume's 1,000-step float32 gradients by 5e-4 (delta) and 9e-4 (stroke gain) and cuts
-the gradient's cost from 4.8x to 3.9x the forward run with the symmetric adjoint,
-``experiments/results/grad_cost_adjoint.json``). alpha > 0 keeps a droplet that touches no
-Dirichlet particle definite. The right-hand side is normalised before each solve
-(forward and adjoint), which keeps float32 inner products away from underflow (jax issue 40254).
+``solver.adjoint_tol`` (by default 10x ``solver.cg_tol``; docs/gradients.md has its cost and
+accuracy). alpha > 0 keeps a droplet that touches no Dirichlet particle definite. The
+right-hand side is normalised before each solve (forward and adjoint), which keeps float32 inner
+products away from underflow (jax issue 40254).
 """
 
 from __future__ import annotations

@@ -820,8 +820,8 @@ def _check_absorption(out: dict[str, Any], case, derived: set[str]) -> None:
 
 def keys_markdown() -> str:
     """Every scene key as a Markdown table (key, unit, default, allowed, scene types, meaning),
-    followed by the cross-key rules; generated from :data:`SCHEMA` and :data:`RULES` (the README
-    holds this text verbatim, and a test keeps them equal)."""
+    followed by the cross-key rules; generated from :data:`SCHEMA` and :data:`RULES`
+    (docs/scene_keys.md holds this text verbatim, and a test keeps them equal)."""
 
     def cell(text: str) -> str:
         return text.replace("|", "\\|")
