@@ -39,7 +39,7 @@ from jaxmps.io import Checkpoint
 from jaxmps.pressure import SolverWarning
 from jaxmps.scene import Scene, from_toml
 from jaxmps.state import Params, State, flatten_state, unflatten_state
-from jaxmps.step import Model, default_params, model_for, static_key
+from jaxmps.step import Model, cached, default_params, model_for, static_key
 from jaxmps.trajectory import trajectory
 
 __all__ = ["SimulationError", "SolverWarning", "RunResult", "Runner", "resume", "runner_for",
@@ -347,14 +347,7 @@ def runner_for(scene: Scene) -> Runner:
     Scenes that differ only in ``time.duration`` or ``name`` share one (neither is part of the
     compiled model; pass ``duration`` to :meth:`Runner.run`). The last few are kept.
     """
-    key = static_key(scene)
-    runner = _RUNNERS.pop(key, None)
-    if runner is None:
-        runner = Runner(scene)
-    _RUNNERS[key] = runner
-    while len(_RUNNERS) > _RUNNERS_KEPT:
-        _RUNNERS.popitem(last=False)
-    return runner
+    return cached(_RUNNERS, static_key(scene), lambda: Runner(scene), _RUNNERS_KEPT)
 
 
 def simulate(scene: Scene, params: Params | None = None, out: str | Path | None = None,

@@ -28,6 +28,7 @@ Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the 
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -522,14 +523,18 @@ def static_key(scene: Scene) -> str:
     return to_toml(static) + f"x64={bool(jax.config.jax_enable_x64)}"
 
 
+def cached(cache: OrderedDict, key: str, make: Callable[[], Any], kept: int) -> Any:
+    """``cache[key]``, made by ``make()`` when absent; the ``kept`` most recent are kept."""
+    value = cache.pop(key, None)
+    if value is None:
+        value = make()
+    cache[key] = value
+    while len(cache) > kept:
+        cache.popitem(last=False)
+    return value
+
+
 def model_for(scene: Scene) -> Model:
     """The compiled :class:`Model` of ``scene``, shared by every driver (the one compile cache
     of models; the last few are kept)."""
-    key = static_key(scene)
-    m = _MODELS.pop(key, None)
-    if m is None:
-        m = make_model(scene)
-    _MODELS[key] = m
-    while len(_MODELS) > _MODELS_KEPT:
-        _MODELS.popitem(last=False)
-    return m
+    return cached(_MODELS, static_key(scene), lambda: make_model(scene), _MODELS_KEPT)
