@@ -1,7 +1,9 @@
 """Speed against error on the seed case: particle spacing, time step and solver choices.
 
 Every run is the built-in ``stokes2`` scene (15 m x 0.64 m, H = 0.15 m, T = 2 s, Madsen
-second-order piston, damping zone) for 19.2 s of simulated time with gauges at x = 2, 4, 6 m,
+second-order piston, damping zone) at c = 100 m/s (pinned in BASE: the study's rows were defined
+when ``stokes2`` shipped c = 100 m/s, dt = 1 ms; it now ships c = 50 m/s, dt = 2 ms, and the rows
+that want c = 50 m/s say so) for 19.2 s of simulated time with gauges at x = 2, 4, 6 m,
 scored against second-order Stokes theory with no phase fitting over the steady window of
 ``jaxmps.analysis.window`` (t >= t_ramp + x/c_g + 2 T with the scene's one-period ramp:
 6.0, 5.5 and 4.9 periods at x = 2, 4, 6 m), and differs from the base (float32, the scene's
@@ -12,28 +14,35 @@ per step, the neighbour rebuild fraction, the time share of each stage
 (``bench_step.stage_profile``: by difference on 100 compiled steps from the run's final
 state), and R, RMSE and height error per gauge.
 
-Two reference rows are scored over the same windows without being re-run:
-``seed_l0_0.016_dt2ms`` (the 41,824-particle seed-resolution run of ``stokes2_seed.py --set
-time.dt=0.002``, its stored series cut at 19.2 s, the wall time prorated by steps) and the peer
-(DualSPHysics 5.4 at dp = 0.02 m, ``jaxmps/data/dualsphysics_seed_flume_dp002.csv``, also a
-one-period ramp, its 24 s wall time prorated to 19.2 s).
+Two reference rows are scored over the same windows without being re-run: the
+41,824-particle seed-resolution run (its stored series cut at 19.2 s, the wall time prorated by
+steps): ``seed_l0_0.016_dt2ms_c50`` from ``stokes2_seed/stokes2_recommended.json`` (stamped;
+``stokes2_seed.py --name stokes2_recommended``: dt = 2 ms, c = 50 m/s) where it exists, else,
+for the full study's legacy file only, ``seed_l0_0.016_dt2ms`` from the legacy
+``stokes2_seed/stokes2_seed_dt2ms.json`` (c = 100 m/s); and the peer (DualSPHysics 5.4 at
+dp = 0.02 m, ``jaxmps/data/dualsphysics_seed_flume_dp002.csv``, also a one-period ramp, its 24 s
+wall time prorated to 19.2 s).
 
-Results are merged into experiments/results/speed_vs_error/speed_vs_error.json after every run
-(a rerun of a name replaces its row; each new row records the commit and date it was run at),
-so an interrupted study keeps what it finished; the plot speed_vs_error.png beside it (max RMSE
-and max |height error| over the gauges against wall time, the Pareto front marked) is redrawn
-each time.
+Results are merged into experiments/results/speed_vs_error/NAME.json after every run (``--name``,
+default speed_vs_error: the full study; a rerun of a row replaces it; each new row records the
+commit, date and load average it was run at), so an interrupted study keeps what it finished;
+the file carries the provenance stamp of ``_common.write_result`` (the resolved scene of every
+row, as a dict row name -> TOML). The plot NAME.png beside it (max RMSE and max |height error|
+over the gauges against wall time, the Pareto front marked) is redrawn each time. A run of some
+rows under its own name (``--only ... --name NAME``) leaves the other files alone.
 
-    python experiments/speed_vs_error.py [--only NAME ...] [--skip-done] [--list]
-    python experiments/speed_vs_error.py --plot-only | --table
+    python experiments/speed_vs_error.py [--only ROW ...] [--name NAME] [--skip-done] [--list]
+    python experiments/speed_vs_error.py [--name NAME] --plot-only | --table
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -52,10 +61,16 @@ from _common import (  # noqa: E402
 DURATION = 19.2
 GAUGES = [2.0, 4.0, 6.0]
 # The skin is pinned at 0.3 l0 (the default before the derived skin): every row but the
-# *_skin* ones changes one thing against the same neighbour-list settings.
+# *_skin* ones changes one thing against the same neighbour-list settings. c is pinned at
+# 100 m/s (stokes2's speed of sound when the rows were defined; it ships 50 m/s since): the rows
+# that run at 50 m/s set it. dt and the spacing are set by every row.
 BASE = {"time.duration": DURATION, "output.frame_interval": 0.0, "gauges.x": GAUGES,
-        "solver.skin": 0.3}
-NAME = "speed_vs_error"
+        "solver.skin": 0.3, "physics.c": 100.0}
+NAME = "speed_vs_error"  # the experiment's folder, and the full study's file
+# The seed-resolution reference: the stamped run at the shipped settings where it exists; the
+# legacy c = 100 m/s run only for the full study's (legacy) file.
+SEED_REFERENCE = RESULTS / "stokes2_seed" / "stokes2_recommended.json"
+SEED_REFERENCE_LEGACY = RESULTS / "stokes2_seed" / "stokes2_seed_dt2ms.json"
 
 # name -> overrides on top of BASE. Order: cheapest first, so an interrupted study is useful.
 RUNS: dict[str, dict] = {
@@ -130,6 +145,7 @@ def run_one(name: str) -> dict:
     from jaxmps.step import default_params
 
     scene = load_scene("stokes2", over)
+    load_start = os.getloadavg()
     t0 = time.perf_counter()
     res = simulate(scene)
     wall = time.perf_counter() - t0
@@ -151,6 +167,9 @@ def run_one(name: str) -> dict:
         "reallocations": res.reallocations, "neighbour_capacity": res.capacity,
         "stage_share": prof["share"], "ms_per_cg_iteration": prof["ms_per_cg_iteration"],
         "gauges": gauges, **_summary(gauges),
+        "load_average": {"start": list(load_start), "end": list(os.getloadavg()),
+                         "note": "os.getloadavg() (1, 5, 15 min) at the start of simulate() and "
+                                 "after the stage profile"},
     }
 
 
@@ -160,33 +179,56 @@ def _summary(gauges: list[dict]) -> dict:
             "max_abs_height_error": max(abs(g["height_error"]) for g in ok)}
 
 
-def reference_rows() -> list[dict]:
-    """The seed-resolution run and the DualSPHysics peer, scored over the study's windows."""
+def _seed_scene(d: dict):
+    """The scene the seed-resolution run ran (its stamped TOML, or for the legacy file the
+    overrides on stokes2 at c = 100 m/s), cut to the study's duration and gauges."""
+    from jaxmps import load_scene
+
+    cut = {"time.duration": DURATION, "output.frame_interval": 0.0, "gauges.x": GAUGES}
+    if isinstance(d.get("scene"), str):
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "seed.toml"
+            path.write_text(d["scene"])
+            return load_scene(path, cut)
+    return load_scene("stokes2", {**d["scene_overrides"], **BASE})
+
+
+def reference_rows(name: str = NAME) -> list[dict]:
+    """The seed-resolution run (where one is recorded: ``SEED_REFERENCE``, or for the full
+    study's file ``SEED_REFERENCE_LEGACY``) and the DualSPHysics peer, scored over the study's
+    windows."""
     from stokes2_seed import peer
 
     from jaxmps import load_scene
 
     rows = []
-    seed = RESULTS / "stokes2_seed" / "stokes2_seed_dt2ms.json"
-    if seed.exists():
+    seed = SEED_REFERENCE if SEED_REFERENCE.exists() else (
+        SEED_REFERENCE_LEGACY if name == NAME and SEED_REFERENCE_LEGACY.exists() else None)
+    if seed is not None:
         d = json.loads(seed.read_text())
         t = np.asarray(d["series"]["t"])
         eta = np.asarray(d["series"]["eta"])
         xs = d["series"]["x"]
         m = t <= DURATION + 1e-9
         cols = [xs.index(x) for x in GAUGES]
-        scene = load_scene("stokes2", {**d["scene_overrides"], **BASE})
+        scene = _seed_scene(d)
         g = _scores(scene, t[m], eta[m][:, cols])
         steps = round(DURATION / scene["time.dt"])
+        c = scene["physics.c"]
+        rel = seed.relative_to(RESULTS).as_posix()
         rows.append({
-            "name": "seed_l0_0.016_dt2ms", "reference": True, "particles": d["particles"],
+            "name": f"seed_l0_{scene['particles.spacing']:.3f}_dt{1e3 * scene['time.dt']:g}ms"
+                    + ("" if c == 100.0 else f"_c{c:g}"),
+            "reference": True, "particles": d["particles"],
             "steps": steps, "dt": scene["time.dt"], "spacing": scene["particles.spacing"],
-            "dtype": "float32", "wall_time_s": d["wall_time_s"] * steps / d["steps"],
+            "c": c, "dtype": scene["solver.dtype"],
+            "wall_time_s": d["wall_time_s"] * steps / d["steps"],
             "particle_steps_per_s": d["particle_steps_per_s"],
             "cg_iterations_mean": d["cg_iterations_mean"], "gauges": g, **_summary(g),
-            "note": "stokes2_seed/stokes2_seed_dt2ms.json (26 s run) cut at 19.2 s and scored "
-                    "on its stored "
-                    "series (every 0.04 s); wall time prorated by steps",
+            "source": {"file": f"experiments/results/{rel}", "commit": d.get("commit"),
+                       "date": d.get("date"), "command": d.get("command")},
+            "note": f"{rel} ({d['steps'] * scene['time.dt']:g} s run) cut at 19.2 s and scored "
+                    "on its stored series (every 0.04 s); wall time prorated by steps",
         })
     t, eta, cols = peer()
     m = t <= DURATION + 1e-9
@@ -240,7 +282,7 @@ def pareto(rows: list[dict]) -> list[str]:
     return sorted(front, key=lambda n: next(r["wall_time_s"] for r in rows if r["name"] == n))
 
 
-def plot(data: dict) -> None:
+def plot(data: dict, name: str = NAME) -> None:
     import matplotlib
     import matplotlib.ticker
 
@@ -286,18 +328,19 @@ def plot(data: dict) -> None:
     fig.suptitle(f"jaxmps seed case, speed against error ({machine()}); squares: "
                  "references (seed-resolution run, DualSPHysics peer in grey)", fontsize=8)
     fig.tight_layout()
-    save_figure(NAME, NAME, fig)
+    save_figure(NAME, name, fig)
 
 
-def save(rows: list[dict], failed: dict | None = None) -> dict:
+def save(rows: list[dict], failed: dict | None = None, name: str = NAME) -> dict:
     """Merge ``rows`` (and a ``failed`` run: unstable or crashed, kept apart from the scored
-    runs) into the JSON; a later success of a failed name removes its failure. New rows record
-    the commit and date they were run at (the file's stamp is that of its last write)."""
+    runs) into results/speed_vs_error/<name>.json; a later success of a failed row removes its
+    failure. New rows record the commit and date they were run at (the file's stamp is that of
+    its last write)."""
     from datetime import UTC, datetime
 
     from jaxmps import load_scene
 
-    path = result_path(NAME, NAME)
+    path = result_path(NAME, name)
     for r in rows:
         r.setdefault("recorded", {"commit": git_commit(),
                                   "date": datetime.now(UTC).isoformat(timespec="seconds")})
@@ -310,14 +353,15 @@ def save(rows: list[dict], failed: dict | None = None) -> dict:
         fails[failed["name"]] = failed
         by_name.pop(failed["name"], None)
     runs = [by_name[n] for n in RUNS if n in by_name]
-    refs = reference_rows()
+    refs = reference_rows(name)
     meets = [r for r in runs + refs if r["max_RMSE"] <= 0.010]
     data = {
         "duration_s": DURATION, "gauges_x": GAUGES,
         "window_rule": "per gauge: t >= t_ramp + x/c_g + 2 T to 19.2 s (6.0, 5.5, 4.9 periods "
                        "at x = 2, 4, 6 m: the ramp is one period); no phase fitting",
-        "base": "stokes2 (float32, c = 100 m/s, re_lap = 3.1 l0, cg_tol 1e-5, skin 0.3 l0, "
-                "delta 0.005) with the overrides of each run",
+        "base": "stokes2 (float32, re_lap = 3.1 l0, cg_tol 1e-5, delta 0.005) with c = 100 m/s "
+                "and skin 0.3 l0 pinned (BASE), then the overrides of each run",
+        "base_overrides": BASE,
         "wall_time_note": "end to end, compilation included; particle_steps_per_s_steady "
                           "excludes compilation (100 compiled steps from the final state)",
         "runs": runs, "references": refs, "failed": list(fails.values()),
@@ -329,8 +373,11 @@ def save(rows: list[dict], failed: dict | None = None) -> dict:
                          "run; --only NAME ... for some); 'command' is the last one, rows "
                          "without 'recorded' predate the provenance stamp",
     }
-    write_result(NAME, NAME, data, scene={
-        r["name"]: load_scene("stokes2", {**BASE, **RUNS[r["name"]]}) for r in runs})
+    ran = [r["name"] for r in runs] + [f["name"] for f in fails.values()]
+    if not ran:
+        raise SystemExit(f"{path}: no runs to write")
+    write_result(NAME, name, data, scene={
+        n: load_scene("stokes2", {**BASE, **RUNS[n]}) for n in ran})
     return data
 
 
@@ -358,6 +405,8 @@ def main() -> None:
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--plot-only", action="store_true")
     ap.add_argument("--table", action="store_true", help="print the JSON as a markdown table")
+    ap.add_argument("--name", default=NAME,
+                    help="results/speed_vs_error/NAME.json and .png (default: the full study's)")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # the child process: run one, print JSON
     args = ap.parse_args()
     if args.list:
@@ -368,17 +417,17 @@ def main() -> None:
         print("ROW " + json.dumps(run_one(args.one), default=float), flush=True)
         return
     if args.table:
-        print(table(json.loads(result_path(NAME, NAME).read_text())))
+        print(table(json.loads(result_path(NAME, args.name).read_text())))
         return
     if args.plot_only:
-        plot(save([]))
+        plot(save([], name=args.name), args.name)
         return
     names = args.only or list(RUNS)
     bad = [n for n in names if n not in RUNS]
     if bad:
         sys.exit(f"--only: unknown run {bad[0]!r}; allowed: {', '.join(RUNS)}")
     done = set()
-    path = result_path(NAME, NAME)
+    path = result_path(NAME, args.name)
     if args.skip_done and path.exists():
         done = {r["name"] for r in json.loads(path.read_text())["runs"]}
     for n in names:
@@ -393,7 +442,7 @@ def main() -> None:
             print(f"   {n} failed (exit {proc.returncode}): {err[-1] if err else ''}",
                   flush=True)
             save([], failed={"name": n, "overrides": RUNS[n], "exit": proc.returncode,
-                             "error": err[-1] if err else ""})
+                             "error": err[-1] if err else ""}, name=args.name)
             continue
         row = json.loads(rows[-1])
         print(f"   {row['particles']} particles, {row['steps']} steps, "
@@ -401,7 +450,7 @@ def main() -> None:
               f"CG {row['cg_iterations_mean']:.1f}, max RMSE {1e3 * row['max_RMSE']:.2f} mm, "
               f"min R {row['min_R']:.4f}, max |dH| {100 * row['max_abs_height_error']:.1f} %",
               flush=True)
-        plot(save([row]))
+        plot(save([row], name=args.name), args.name)
 
 
 if __name__ == "__main__":
