@@ -15,6 +15,9 @@ from jaxmps.scene import SceneError, from_toml
 from jaxmps.simulate import Runner
 from jaxmps.step import default_params, make_model
 
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
+
 CASES = [(0.15, 2.0, 0.64), (0.10, 1.5, 0.5), (0.04, 1.0, 0.3), (0.03, 4.0, 0.64)]
 
 
@@ -47,22 +50,22 @@ def test_evanescent_wavenumbers_solve_their_dispersion_relation():
 
 
 def test_absorption_keys_are_derived_and_checked():
-    sc = load_scene("stokes2", {"wavemaker.absorption": True})
+    sc = load_scene(SEED, {"wavemaker.absorption": True})
     x = sc["wavemaker.absorption_x"]
     case = wavetheory.describe(0.15, 2.0, 0.64)
     travel = 2.5 * 0.5 * case.stroke_piston + 2.25 * abs(case.madsen_x2)
     assert x == pytest.approx(travel + 3.0 * 0.016 + 2 * 0.016, abs=1e-3)
     assert from_toml(sc.to_toml())["wavemaker.absorption_x"] == x  # round trip
-    assert load_scene("stokes2")["wavemaker.absorption"] is False  # off unless declared
+    assert load_scene(SEED)["wavemaker.absorption"] is False  # off unless declared
     with pytest.raises(SceneError, match=r"wavemaker.absorption: true needs wavemaker.kind"):
-        load_scene("stokes2", {"wavemaker.absorption": True, "wavemaker.kind": "flap",
+        load_scene(SEED, {"wavemaker.absorption": True, "wavemaker.kind": "flap",
                                "wave.order": 1})
     with pytest.raises(SceneError, match=r"wavemaker.absorption_x: 0.1 m .* allowed: >= 0\.2"):
-        load_scene("stokes2", {"wavemaker.absorption": True, "wavemaker.absorption_x": 0.1})
+        load_scene(SEED, {"wavemaker.absorption": True, "wavemaker.absorption_x": 0.1})
     with pytest.raises(SceneError, match=r"wavemaker.absorption_x: 11.0 m .* beyond x = 10\.5"):
-        load_scene("stokes2", {"wavemaker.absorption": True, "wavemaker.absorption_x": 11.0})
+        load_scene(SEED, {"wavemaker.absorption": True, "wavemaker.absorption_x": 11.0})
     assert any("has no effect" in w for w in
-               load_scene("stokes2", {"wavemaker.absorption_x": 0.5}).warnings)
+               load_scene(SEED, {"wavemaker.absorption_x": 0.5}).warnings)
     # Without it the model carries no paddle state and no absorption constants.
     m = make_model(load_scene("small_flume"))
     assert m.paddle.absorption is None and m.paddle_state_size == 0
@@ -74,6 +77,7 @@ SMALL = {"flume.length": 3.0, "flume.depth": 0.3, "flume.height": 0.5, "wave.hei
          "time.dt": 0.002, "output.frame_interval": 0.0}
 
 
+@pytest.mark.slow
 def test_the_paddle_does_not_fight_its_own_wave():
     """Between the correction's start (2.5 s) and the first returning wave (about 4.6 s at the
     gauge: the front reaches the absorber at 2 m after 2.6 s, c_g = 0.93 m/s), the correction
@@ -82,14 +86,15 @@ def test_the_paddle_does_not_fight_its_own_wave():
     gauge): |X_c| <= 0.027 of the stroke amplitude, against 0.46 with the near field not
     subtracted (alpha = beta = 0); the bound 0.1 separates the two."""
     over = {**SMALL, "time.duration": 4.5, "particles.spacing": 0.02}
-    on = Runner(load_scene("stokes2", {**over, "wavemaker.absorption": True})).run()
-    amp1 = make_model(load_scene("stokes2", over)).paddle.amp1
+    on = Runner(load_scene(SEED, {**over, "wavemaker.absorption": True})).run()
+    amp1 = make_model(load_scene(SEED, over)).paddle.amp1
     xc = on.diagnostics["paddle_offset"]
     steps = np.arange(1, xc.size + 1) * 0.002
     assert np.all(np.isfinite(xc)) and np.abs(xc).max() <= 0.1 * amp1, np.abs(xc).max() / amp1
     assert np.abs(xc[steps <= 2.5]).max() == 0.0  # off until the wave is established
 
 
+@pytest.mark.slow
 def test_gradient_through_the_absorption_loop_float64():
     """d loss / d stroke_gain and d delta with the absorption's feedback in the loop, against
     central differences (100 steps, as the rollout's test: 1e-3). The correction is switched
@@ -99,7 +104,7 @@ def test_gradient_through_the_absorption_loop_float64():
     6.542115e-3 / 6.542115e-3 against autodiff 6.542115e-3; delta, h = 1e-4 / 1e-5 / 1e-6:
     0.0353717 / 0.0353700 / 0.0353700 against 0.0353700)."""
     with jax.enable_x64(True):
-        scene = load_scene("stokes2", {**SMALL, "gauges.interval": 0.01, "time.duration": 0.2,
+        scene = load_scene(SEED, {**SMALL, "gauges.interval": 0.01, "time.duration": 0.2,
                                        "wavemaker.absorption": True, "solver.dtype": "float64",
                                        "solver.cg_tol": 1e-13, "solver.cg_maxiter": 2000,
                                        "solver.adjoint_tol": 1e-13})

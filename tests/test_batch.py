@@ -22,6 +22,7 @@ from jaxmps.step import default_params
 SHORT = {"time.duration": 0.2}
 
 
+@pytest.mark.slow
 def test_vmap_over_8_params_equals_8_single_runs():
     scene = load_scene("small_flume", SHORT)
     p0 = default_params(scene)
@@ -93,6 +94,7 @@ SHARDED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_sharded_batch_equals_unsharded(tmp_path):
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
                JAX_PLATFORMS="cpu")
@@ -101,6 +103,7 @@ def test_sharded_batch_equals_unsharded(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res["shape"] == [6, 5, 2]  # padded to 8 members for 4 devices, trimmed back to 6
+    assert res["devices"] == 4, res  # the result really is spread over the 4 host devices
     assert res["scale"] > 1e-5
     # Same float32 bound as the vmap test: 1e-5 of the 0.3 m column reading.
     assert res["max_diff"] <= 1e-5 * 0.3, res

@@ -244,6 +244,7 @@ def test_bad_fit_and_nonpositive_start_are_refused():
         calibrate(make_loss, _params(gain=0.0), ("stroke_gain",), capacity=1)
 
 
+@pytest.mark.slow
 def test_a_real_rollout_overflow_raises_and_names_the_capacity():
     scene = load_scene("small_flume", {"time.duration": 0.04})
     run = make_rollout(scene, capacity=3)

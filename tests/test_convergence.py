@@ -72,6 +72,7 @@ def test_driver_raises_with_the_option(tmp_path):
         simulate(scene, out=tmp_path / "e.h5")
 
 
+@pytest.mark.slow
 def test_rollout_reports_nonconvergence():
     bad = load_scene("small_flume", {**TINY_FLUME, "solver.cg_maxiter": 1})
     p = jaxmps_params(bad)
@@ -97,6 +98,7 @@ def jaxmps_params(scene):
     return default_params(scene)
 
 
+@pytest.mark.slow
 def test_nonconverged_is_counted_under_vmap():
     bad = load_scene("small_flume", {**TINY_FLUME, "solver.cg_maxiter": 1})
     p = jaxmps_params(bad)

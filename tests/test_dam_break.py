@@ -4,12 +4,14 @@ The full check (a = 40 l0, 1 <= T <= 3, 10 %) is experiments/dam_break.py."""
 from importlib import resources
 
 import numpy as np
+import pytest
 
 from jaxmps import load_scene
 from jaxmps.geometry import Kind
 from jaxmps.simulate import Runner
 
 
+@pytest.mark.slow
 def test_martin_moyce_front_coarse():
     a, g = 0.1, 9.807
     scene = load_scene("dam_break", {

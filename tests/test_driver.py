@@ -9,6 +9,7 @@ from jaxmps.simulate import SimulationError
 from jaxmps.step import default_params
 
 
+@pytest.mark.slow
 def test_forced_overflow_reallocates_and_matches(small_tank_runner):
     ample = small_tank_runner.run(duration=0.3)
     tiny = small_tank_runner.run(duration=0.3, initial_capacity=4)

@@ -227,6 +227,7 @@ def test_a_file_being_written_is_neither_resumed_nor_overwritten(base, capsys, m
         locker.wait()
 
 
+@pytest.mark.slow
 def test_no_traceback_reaches_the_terminal(base):
     """Two bad invocations as real processes (the installed script and python -m)."""
     script = Path(sys.executable).with_name("jaxmps")

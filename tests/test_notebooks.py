@@ -12,6 +12,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("
 OURS = ("quickstart.ipynb", "stokes2_validation.ipynb", "calibration.ipynb")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_executes_small(path, tmp_path, monkeypatch):
     monkeypatch.setenv("JAXMPS_NOTEBOOK_SMALL", "1")  # the kernel inherits the environment

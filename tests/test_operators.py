@@ -100,6 +100,7 @@ def test_neighbourhood_min_and_artificial_viscosity(setup):
         assert a2[0, 0] < 0 < a2[1, 0]
 
 
+@pytest.mark.slow
 def test_grad_through_operators_is_finite_with_coincident_particles():
     with jax.enable_x64(True):
         pos = lattice(6, 6, L0)

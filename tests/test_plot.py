@@ -5,9 +5,13 @@ particles); the image has one 3.2-inch panel per recorded quantity at 110 dpi.""
 import struct
 
 import numpy as np
+import pytest
 
 from jaxmps.cli import main
 from jaxmps.plot import martin_moyce_front, surge_front
+
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
 
 # The small flume of tests/test_resume.py (one compiled model for both files).
 FLUME = ["--set", "flume.length=3.0", "--set", "flume.depth=0.3",
@@ -26,9 +30,10 @@ def png_size(path) -> tuple[int, int]:
     return struct.unpack(">II", data[16:24])
 
 
+@pytest.mark.slow
 def test_plot_flume(tmp_path, capsys):
     run = tmp_path / "f.h5"
-    assert main(["run", "stokes2", *FLUME, "--set", "time.duration=0.2", "--quiet",
+    assert main(["run", SEED, *FLUME, "--set", "time.duration=0.2", "--quiet",
                  "--out", str(run)]) == 0
     png = tmp_path / "f_plot.png"
     assert main(["plot", str(run), "--out", str(png)]) == 0
@@ -37,6 +42,7 @@ def test_plot_flume(tmp_path, capsys):
     assert png.stat().st_size > 20_000
 
 
+@pytest.mark.slow
 def test_plot_dam_break(tmp_path):
     run = tmp_path / "d.h5"
     assert main(["run", "dam_break", "--set", "particles.spacing=0.02", "--set", "time.dt=0.001",

@@ -9,7 +9,10 @@ import pytest
 from jaxmps import load_scene
 from jaxmps.rollout import make_rollout, rollout
 from jaxmps.simulate import Runner
-from jaxmps.step import default_params
+from jaxmps.step import default_params, make_model
+
+# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
+SEED = "stokes2_seed_literal"
 
 SMALL_FLUME = {
     "flume.length": 3.0, "flume.depth": 0.3, "flume.height": 0.5, "wave.height": 0.04,
@@ -19,8 +22,9 @@ SMALL_FLUME = {
 }
 
 
+@pytest.mark.slow
 def test_rollout_matches_driver_float32():
-    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.2})
+    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.2})
     params = default_params(scene)
     eta = np.asarray(rollout(scene, params))
     res = Runner(scene).run(params)
@@ -28,9 +32,41 @@ def test_rollout_matches_driver_float32():
     assert np.allclose(eta, res.gauge_eta[1:], atol=1e-6)
 
 
+def test_tiny_rollout_gradient_integrates_to_the_change_it_predicts():
+    """The fast tier's gradient check (one compile: a vmapped value_and_grad over two stroke
+    gains, 30 steps of a 1.2 m linear-wave flume, float32). For a loss L(g) quadratic in g the
+    mean of the gradients at g = 0 and g = 1 equals L(1) - L(0) exactly; this early the
+    response is nearly linear (the paddle has moved about 0.1 mm), so the reverse-mode
+    gradient must match the forward runs' difference to float32 round-off (measured 7e-5) and
+    each end's gradient must be within 1 % of it (measured 5e-4)."""
+    scene = load_scene("stokes2", {**SMALL_FLUME, "wave.order": 1, "flume.length": 1.2,
+                                   "absorber.length": 0.4, "gauges.x": [0.15, 0.3],
+                                   "time.duration": 0.06})
+    p0 = default_params(scene)
+    capacity = make_model(scene).plan.allocate(
+        jnp.asarray(make_model(scene).particles.position)).max_occupancy + 8
+    run = make_rollout(scene, capacity)
+    w = jnp.asarray(np.random.default_rng(0).normal(size=(6, 2)), jnp.float32)
+
+    def loss(p):  # a fixed linear functional of the (6, 2) gauge series, in mm
+        return jnp.sum(run(p) * w) * 1e3
+
+    batch = p0.replace(stroke_gain=jnp.asarray([0.0, 1.0], jnp.float32),
+                       delta=jnp.broadcast_to(p0.delta, (2,)))
+    value, grad = jax.jit(jax.vmap(jax.value_and_grad(loss)))(batch)
+    value, g_gain = np.asarray(value), np.asarray(grad.stroke_gain)
+    change = float(value[1] - value[0])
+    assert abs(change) > 1e-2 * np.abs(value).max()  # the stroke matters
+    assert 0.5 * (g_gain[0] + g_gain[1]) == pytest.approx(change, rel=1e-3)
+    assert g_gain == pytest.approx([change, change], rel=1e-2)
+    g_delta = np.asarray(grad.delta)
+    assert np.isfinite(g_delta).all() and np.all(g_delta != 0)
+
+
+@pytest.mark.slow
 def test_gradients_match_central_differences_float64():
     with jax.enable_x64(True):
-        scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.2,
+        scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.2,
                                        "solver.dtype": "float64", "solver.cg_tol": 1e-13,
                                        "solver.cg_maxiter": 2000})
         p0 = default_params(scene, jnp.float64)
@@ -54,8 +90,9 @@ def test_gradients_match_central_differences_float64():
             assert fd != 0.0
 
 
+@pytest.mark.slow
 def test_vmap_over_params_equals_single_runs():
-    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.1})
+    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.1})
     p0 = default_params(scene)
     capacity = Runner(scene).run(p0).capacity + 8
     run = make_rollout(scene, capacity)
@@ -71,8 +108,9 @@ def test_vmap_over_params_equals_single_runs():
         assert np.abs(etas[k] - single).max() <= 1e-5 * depth
 
 
+@pytest.mark.slow
 def test_checkpoint_plans_and_truncation_keep_the_forward_and_the_first_block_gradient():
-    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.2})
+    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.2})
     p0 = default_params(scene)
     capacity = Runner(scene).run(p0).capacity + 8
     exact = make_rollout(scene, capacity)
@@ -101,6 +139,7 @@ def test_checkpoint_plans_and_truncation_keep_the_forward_and_the_first_block_gr
         make_rollout(scene, capacity, levels=2, truncate_samples=5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("truncate", [None, 2])
 def test_jacfwd_equals_grad(truncate):
     # Also truncated: the Gauss-Newton calibrations take the truncated derivative in forward
@@ -108,7 +147,7 @@ def test_jacfwd_equals_grad(truncate):
     # The adjoint CG at the forward tolerance, as forward mode's tangent solve runs, so both
     # modes differentiate the same program (the default adjoint tolerance, 10x cg_tol, moves
     # this float32 gradient by about 1e-3; float64, 100 steps: 1e-4, README).
-    scene = load_scene("stokes2", {**SMALL_FLUME, "time.duration": 0.1,
+    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.1,
                                    "solver.adjoint_tol": 1e-5})
     p0 = default_params(scene)
     run = make_rollout(scene, Runner(scene).run(p0).capacity + 8, truncate_samples=truncate)

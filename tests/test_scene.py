@@ -22,8 +22,9 @@ def test_seed_scene_matches_the_seed():
     assert s["wave.order"] == 2 and s["wavemaker.kind"] == "piston"
     lit = load_scene("stokes2_seed_literal")
     assert lit["time.dt"] == 0.001 and lit["physics.c"] == 100.0
-    assert {k: v for k, v in lit.values.items() if k not in ("time.dt", "physics.c", "name")} \
-        == {k: v for k, v in s.values.items() if k not in ("time.dt", "physics.c", "name")}
+    differ = ("time.dt", "physics.c", "name", "solver.skin")  # the skin is derived from dt
+    assert {k: v for k, v in lit.values.items() if k not in differ} \
+        == {k: v for k, v in s.values.items() if k not in differ}
     assert {2.0, 4.0, 6.0} <= set(s["gauges.x"])
     assert s["absorber.length"] == pytest.approx(4.471, abs=1e-3)  # one wavelength, derived
     from jaxmps.geometry import build
@@ -50,7 +51,8 @@ def test_skin_is_derived_from_the_time_step_unless_given():
     # steps to cross skin / 2, so large time steps do not rebuild the list at every step.
     from jaxmps.scene import velocity_scale
 
-    assert load_scene("stokes2")["solver.skin"] == 0.3  # dt = 1 ms: the floor
+    assert load_scene("stokes2_seed_literal")["solver.skin"] == 0.3  # dt = 1 ms: the floor
+    assert load_scene("stokes2")["solver.skin"] == pytest.approx(0.446)  # dt = 2 ms
     s = load_scene("stokes2", {"particles.spacing": 0.025, "time.dt": 0.004})
     u_ref, what = velocity_scale(s.values)
     assert what == "2 (u_orbital + u_paddle)" and u_ref == pytest.approx(1.1886, rel=1e-3)
@@ -95,7 +97,7 @@ def test_invalid_tank_values_name_key_and_allowed(over, needle):
 ])
 def test_invalid_flume_values(over, needle):
     with pytest.raises(SceneError) as exc:
-        load_scene("stokes2", over)
+        load_scene("stokes2_seed_literal", over)  # dt = 1 ms: no time-step error first
     assert needle in str(exc.value)
 
 

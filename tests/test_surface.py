@@ -3,6 +3,7 @@ above the water, which are Dirichlet too), initially and throughout a 3 s run at
 
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from jaxmps import operators as ops
 from jaxmps.geometry import Kind
@@ -30,6 +31,7 @@ def test_initial_lattice_flags_only_top_row(small_tank_runner):
     assert high.sum() >= 2 and surf[high].all()
 
 
+@pytest.mark.slow
 def test_surface_count_stays_the_top_row_at_rest(small_tank_run, small_tank_scene):
     d = small_tank_run.diagnostics
     top_row = round(small_tank_scene["tank.length"] / small_tank_scene.l0)

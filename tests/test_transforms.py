@@ -7,6 +7,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import jaxmps
 from jaxmps.rollout import size_capacity
@@ -20,6 +21,7 @@ def _scene():
     return jaxmps.load_scene("small_flume", TINY_FLUME)
 
 
+@pytest.mark.slow
 def test_grad_of_rollout_without_capacity():
     scene = _scene()
     p0 = jaxmps.default_params(scene)
@@ -36,6 +38,7 @@ def test_grad_of_rollout_without_capacity():
                                rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_vmap_and_jit_of_rollout_without_capacity():
     scene = _scene()
     p0 = jaxmps.default_params(scene)

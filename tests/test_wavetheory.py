@@ -102,15 +102,31 @@ def test_piston_velocity_is_derivative(case: wt.WaveCase) -> None:
 
 
 def test_piston_orders_differ_by_madsen_term(case: wt.WaveCase) -> None:
-    t = np.linspace(0.0, 2.0, 101)[:, None] * np.ones((1, 3))  # 2-D t broadcasts
-    d = wt.piston_displacement(t, case, 2) - wt.piston_displacement(t, case, 1)
-    assert d.shape == t.shape
-    # Same expression evaluated twice: only rounding (1e-15 m) separates them.
-    np.testing.assert_allclose(d, case.madsen_x2 * np.sin(2 * case.omega * t), atol=1e-15)
-    x1 = wt.piston_displacement(t, case, 1)
-    assert np.max(x1) == pytest.approx(case.stroke_piston / 2, rel=1e-3)  # 101 samples hit peak
+    """The signal's harmonics, by a discrete Fourier projection over one period, against the
+    seed table: S0/2 at omega for both orders, Madsen's X2 = 1.903e-3 m at 2 omega only for
+    order 2 (the table, not ``case.madsen_x2``, is the reference)."""
+    n = 400
+    t = case.period * np.arange(n) / n
+    wt_ = case.omega * t
+    for order, x2_expected in ((1, 0.0), (2, 1.903e-3)):
+        x = wt.piston_displacement(t, case, order)
+        # Over whole periods the sampled sines are orthogonal: projections are exact
+        # up to rounding (1e-16 m).
+        b1 = 2.0 / n * np.sum(x * np.sin(wt_))
+        b2 = 2.0 / n * np.sum(x * np.sin(2 * wt_))
+        a1 = 2.0 / n * np.sum(x * np.cos(wt_))
+        a2 = 2.0 / n * np.sum(x * np.cos(2 * wt_))
+        assert b1 == pytest.approx(0.16888 / 2, rel=REL)
+        assert abs(a1) < 1e-15 and abs(a2) < 1e-15 and abs(np.mean(x)) < 1e-15
+        assert b2 == pytest.approx(x2_expected, rel=REL, abs=1e-15)
+        # Nothing above the second harmonic.
+        resid = x - b1 * np.sin(wt_) - b2 * np.sin(2 * wt_)
+        assert np.abs(resid).max() < 1e-15
+    # 2-D t broadcasts.
+    t2 = np.linspace(0.0, 2.0, 101)[:, None] * np.ones((1, 3))
+    assert wt.piston_displacement(t2, case, 2).shape == t2.shape
     with pytest.raises(ValueError):
-        wt.piston_displacement(t, case, 3)
+        wt.piston_displacement(t2, case, 3)
 
 
 def test_paddle_velocity_in_phase_with_elevation(case: wt.WaveCase) -> None:
@@ -138,8 +154,31 @@ def test_biesel_limits() -> None:
     assert wt.biesel_flap(k) == pytest.approx(flap, rel=1e-13)
 
 
+def _wavemaker_height_over_stroke(kh: float, shape, n: int = 64) -> float:
+    """Linear wavemaker theory (Dean & Dalrymple 1991, section 6.3) for a paddle whose
+    horizontal displacement over the depth is (S/2) shape(s), s = (z + h)/h in [0, 1]:
+    H/S = 4 sinh kh int_0^1 shape(s) kh cosh(kh s) ds / (sinh 2kh + 2kh), the integral by
+    n-point Gauss-Legendre quadrature (exact to rounding for these smooth integrands)."""
+    nodes, weights = np.polynomial.legendre.leggauss(n)
+    s = 0.5 * (nodes + 1.0)
+    integral = 0.5 * np.sum(weights * shape(s) * kh * np.cosh(kh * s))
+    return 4.0 * math.sinh(kh) * integral / (math.sinh(2 * kh) + 2 * kh)
+
+
+@pytest.mark.parametrize("kh", [0.05, 0.3, 0.8993, 2.0, 6.0])
+def test_transfer_functions_against_quadrature(kh: float) -> None:
+    # Piston: uniform displacement; flap hinged at the bed: displacement grows linearly
+    # from the bed (0) to the still-water level (S/2).
+    piston = _wavemaker_height_over_stroke(kh, lambda s: np.ones_like(s))
+    flap = _wavemaker_height_over_stroke(kh, lambda s: s)
+    assert wt.biesel_piston(kh) == pytest.approx(piston, rel=1e-12)
+    assert wt.biesel_flap(kh) == pytest.approx(flap, rel=1e-12)
+
+
 def test_flap_stroke(case: wt.WaveCase) -> None:
-    assert wt.flap_stroke(case) == pytest.approx(case.height / case.biesel_flap, rel=1e-15)
+    # The flap stroke at SWL that makes the seed's H = 0.15 m, from the quadrature above.
+    expected = case.height / _wavemaker_height_over_stroke(case.kh, lambda s: s)
+    assert wt.flap_stroke(case) == pytest.approx(expected, rel=1e-12)
     # A flap moves less water at depth, so it needs a larger SWL stroke than a piston.
     assert wt.flap_stroke(case) > case.stroke_piston
 
