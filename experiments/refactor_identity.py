@@ -34,7 +34,8 @@ def run(package_root: Path, scene: str, out: Path) -> float:
     """``jaxmps run`` with the package found first in ``package_root``; wall time (s)."""
     env = {**os.environ, "PYTHONPATH": str(package_root)}
     where = subprocess.run([sys.executable, "-c", "import jaxmps; print(jaxmps.__file__)"],
-                           env=env, capture_output=True, text=True, check=True).stdout.strip()
+                           env=env, capture_output=True, text=True, check=True,
+                           cwd=out.parent).stdout.strip()
     if not Path(where).resolve().is_relative_to(package_root.resolve()):
         raise SystemExit(f"jaxmps imports from {where}, not from {package_root}")
     t0 = time.perf_counter()
