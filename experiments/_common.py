@@ -33,8 +33,8 @@ ROOT = Path(__file__).resolve().parent.parent  # the repository
 RESULTS = Path(__file__).resolve().parent / "results"
 
 # The keys write_result adds; a script's own data must not use them.
-PROVENANCE_KEYS = ("commit", "date", "command", "jax_version", "jaxlib_version", "machine",
-                   "scene")
+PROVENANCE_KEYS = ("commit", "commit_at_write", "date", "command", "jax_version",
+                   "jaxlib_version", "machine", "scene")
 
 
 def machine() -> str:
@@ -112,14 +112,36 @@ def scene_toml(scene: Any) -> str | dict[str, str]:
                     f"got {type(scene).__name__}")
 
 
+_COMMIT_AT_START: str | None = None
+
+
+def commit_at_start() -> str:
+    """The commit when this process first asked (at import of this module): the code that
+    ran, where the tree changes while a long run goes on."""
+    global _COMMIT_AT_START
+    if _COMMIT_AT_START is None:
+        _COMMIT_AT_START = git_commit()
+    return _COMMIT_AT_START
+
+
 def provenance(scene: Any, argv: list[str] | None = None) -> dict[str, Any]:
-    """The stamp that :func:`write_result` puts on every result (see the module docstring)."""
+    """The stamp that :func:`write_result` puts on every result (see the module docstring).
+    ``commit`` is the commit when the run started; ``commit_at_write`` is added when the tree
+    changed before the result was written."""
     import jaxlib
 
-    return {"commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds"),
-            "command": reproducing_command(argv), "jax_version": jax.__version__,
-            "jaxlib_version": jaxlib.__version__, "machine": machine_info(),
-            "scene": scene_toml(scene)}
+    out = {"commit": commit_at_start(),
+           "date": datetime.now(UTC).isoformat(timespec="seconds"),
+           "command": reproducing_command(argv), "jax_version": jax.__version__,
+           "jaxlib_version": jaxlib.__version__, "machine": machine_info(),
+           "scene": scene_toml(scene)}
+    now = git_commit()
+    if now != out["commit"]:
+        out["commit_at_write"] = now
+    return out
+
+
+commit_at_start()
 
 
 def _check_part(what: str, value: str) -> str:

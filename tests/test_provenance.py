@@ -2,9 +2,8 @@
 
 - Every ``experiments/results/...`` path that README.md or docs/*.md quotes exists.
 - Every result JSON that README.md quotes carries the stamp of ``experiments/_common.py``'s
-  ``write_result`` (commit, jax and jaxlib versions, machine, resolved scene, command). A quote
-  in a paragraph that holds a ``<!-- rerun: PATH ... -->`` marker for it is an expected failure
-  until that rerun lands (the marker says the figures are pending a rerun with provenance).
+  ``write_result`` (commit, jax and jaxlib versions, machine, resolved scene, command); no
+  exception.
 - A JSON quoted only in docs/ carries the stamp too, unless experiments/README.md lists it as
   legacy or superseded: then the paragraph that quotes it must say "legacy" or "superseded".
 - experiments/README.md lists every JSON under experiments/results/ (and nothing else), each
@@ -36,7 +35,6 @@ STAMP = ("commit", "jax_version", "jaxlib_version", "machine", "scene", "command
 
 QUOTE = re.compile(r"experiments/results/[\w.\-/]+?\.json")
 FIGURE = re.compile(r"experiments/results/[\w.\-/]+?\.png")
-RERUN = re.compile(r"<!--\s*rerun:(.*?)-->", re.S)
 INDEX_LINK = re.compile(r"\]\((results/[\w.\-/]+?\.(?:json|png))\)")
 
 
@@ -97,12 +95,9 @@ def test_every_quoted_result_exists(path):
 def test_results_quoted_by_the_readme_carry_provenance(path, paragraph):
     if _stamped(path):
         return
-    pending = set(QUOTE.findall(" ".join(RERUN.findall(paragraph))))
-    if path in pending:
-        pytest.xfail(f"{path}: recorded before provenance stamping; rerun pending (README marker)")
     missing = [k for k in STAMP if k not in json.loads((ROOT / path).read_text())]
-    raise AssertionError(f"README.md quotes {path}, which lacks {missing}: rerun it (or mark the "
-                         "paragraph with <!-- rerun: PATH -->)")
+    raise AssertionError(f"README.md quotes {path}, which lacks {missing}: rerun it with the "
+                         "stamp, or quote it from docs/ as legacy")
 
 
 @pytest.mark.parametrize("path,paragraph,where",
