@@ -61,9 +61,6 @@ class RolloutInfo(NamedTuple):
     overflow: Array
 
 
-_cached_model = model_for  # the name the experiments used
-
-
 def is_overflow_error(err: BaseException) -> bool:
     """Whether ``err`` is a rollout's neighbour overflow (raised in a callback, XLA may wrap it
     in its own runtime error, which keeps the message)."""
@@ -140,8 +137,7 @@ def make_rollout(scene: Scene, capacity: int, n_samples: int | None = None,
     step, sample = m.make_step(), m.make_sample()
     se = m.sample_every
     if n_samples is None:
-        # The model is shared across durations: the duration is the scene's own.
-        n_samples = max(1, int(round(scene.compile().time.duration / (se * m.dt))))
+        n_samples = scene.compile().time.n_samples  # the scene's own: models share durations
     k = int(capacity)
     with jax.ensure_compile_time_eval():  # allocation is not traceable; also inside a trace
         pos0 = jnp.asarray(m.particles.position, m.dtype)

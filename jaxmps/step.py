@@ -50,7 +50,7 @@ from jaxmps.observables import OBSERVABLE
 from jaxmps.pressure import cg_solve, make_operator
 from jaxmps.scene import Scene
 from jaxmps.state import Diagnostics, Params, State
-from jaxmps.wavemaker import Paddle, make_paddle
+from jaxmps.wavemaker import ActiveAbsorption, Paddle, make_paddle
 
 __all__ = ["Model", "make_model", "model_for", "static_key", "default_params", "dtype_of"]
 
@@ -149,11 +149,15 @@ class Model:
         return self._mask(Kind.FLUID, Kind.WALL, Kind.MOVING_WALL)
 
     @property
+    def absorption(self) -> ActiveAbsorption | None:
+        """The paddle's active absorption, or None (no paddle, or none declared)."""
+        return self.paddle.absorption if self.paddle is not None else None
+
+    @property
     def paddle_state_size(self) -> int:
         """Numbers in State.paddle: ActiveAbsorption.state_size with active absorption, else
         0 (then State.paddle is None)."""
-        absorbing = self.paddle is not None and self.paddle.absorption is not None
-        return self.paddle.absorption.state_size if absorbing else 0
+        return self.absorption.state_size if self.absorption is not None else 0
 
     @property
     def moving_idx(self) -> np.ndarray:
@@ -204,8 +208,8 @@ class Model:
                       pressure=jnp.asarray(pressure, self.dtype),
                       pressure_prev=jnp.asarray(pressure, self.dtype), n_prev=n,
                       time=jnp.asarray(0.0, self.dtype), step=jnp.asarray(0, jnp.int32),
-                      paddle=(self.paddle.absorption.initial_state(self.dtype)
-                              if self.paddle_state_size else None))
+                      paddle=(self.absorption.initial_state(self.dtype)
+                              if self.absorption is not None else None))
         return state
 
     def state_template(self, params: Params) -> State:
@@ -228,7 +232,7 @@ class Model:
         moving = self.moving_idx
         paddle = self.paddle
         base = jnp.asarray(self.particles.position[moving], self.dtype) if paddle else None
-        awas = paddle.absorption if paddle is not None else None
+        awas = self.absorption
         x_awas = jnp.asarray([awas.x], self.dtype) if awas is not None else None
         gvec = jnp.asarray([0.0, -g], self.dtype)
         l0 = self.particles.l0
@@ -395,7 +399,7 @@ class Model:
         x_min, z_min, x_max, z_max = self.particles.bounds
         re_n = self.re_n
         plan = self.plan
-        awas = self.paddle is not None and self.paddle.absorption is not None
+        awas = self.absorption is not None
         predictor = self.make_predictor()
         collision_guard = self.make_collision_guard()
         free_surface = self.make_free_surface()
