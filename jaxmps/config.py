@@ -143,6 +143,8 @@ class GeometryConfig:
     nominal_length: float  # m, as given
     nominal_depth: float  # m, as given
     dam_width: float | None = None  # m
+    jitter: float = 0.0  # m, half-width of the fluid's uniform initial offsets
+    seed: int = 0  # seed of the offsets
 
 
 @dataclass(frozen=True)
@@ -287,7 +289,8 @@ def compile_scene(scene: Scene) -> Config:
         dummy_layers=v["particles.dummy_layers"],
         length=int(round(length / l0)) * l0, wall_height=wall_height,
         depth=round(depth / l0) * l0, nominal_length=length, nominal_depth=depth,
-        dam_width=v["dam.width"] if t == "dam_break" else None)
+        dam_width=v["dam.width"] if t == "dam_break" else None,
+        jitter=v["particles.jitter"] * l0, seed=v["particles.seed"])
     gauges = (GaugesConfig(x=tuple(v["gauges.x"]), interval=v["gauges.interval"],
                            width=v["gauges.width"] * l0) if v["gauges.x"] else None)
     probes = (ProbesConfig(points=tuple((float(p[0]), float(p[1]))

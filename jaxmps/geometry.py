@@ -136,6 +136,13 @@ def build(geometry: GeometryConfig, paddle_travel: float = 0.0) -> Particles:
     col = np.floor(position[:, 0] / (4 * l0)).astype(np.int64)
     order = np.lexsort((position[:, 1], col))
     position, kind = position[order], kind[order]
+    if geometry.jitter > 0.0:
+        # Seeded offsets of the fluid after the ordering (so particle k is the same lattice site
+        # in every member of an ensemble that differs only by the seed).
+        rng = np.random.default_rng(geometry.seed)
+        fl = kind == Kind.FLUID
+        position = position.copy()
+        position[fl] += rng.uniform(-geometry.jitter, geometry.jitter, (int(fl.sum()), 2))
 
     headroom = max(0.5 * geometry.wall_height, 10 * l0)
     x_min = -(n_left + 2) * l0

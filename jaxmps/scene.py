@@ -93,6 +93,11 @@ SCHEMA: dict[str, Key] = {
         _k("particles.wall_layers", int, 2, "-", "wall particle layers (in the PPE)", 1, 4),
         _k("particles.dummy_layers", int, 2, "-", "dummy particle layers (number density only)",
            0, 6),
+        _k("particles.jitter", float, 0.0, "l0",
+           "seeded random offset of each fluid particle's initial position, uniform in "
+           "[-jitter, jitter] l0 per component (0: the regular lattice)", 0.0, 0.25),
+        _k("particles.seed", int, 0, "-", "seed of particles.jitter's random offsets", 0,
+           2**31 - 1),
         # physics
         _k("physics.rho", float, 1000.0, "kg/m^3", "fluid density", 1.0, 1e5),
         _k("physics.g", float, 9.807, "m/s^2", "gravity (acts along -z)", 0.0, 100.0),
