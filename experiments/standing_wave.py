@@ -103,7 +103,7 @@ def analyse(t: np.ndarray, amp: np.ndarray, omega: float, cg: float) -> dict:
     }
 
 
-def plot(res: dict, name: str) -> None:
+def plot(res: dict, name: str, folder: str = "standing_wave") -> None:
     """results/standing_wave/NAME.png: the mode amplitude, its per-period envelope and the
     decay fit."""
     try:
@@ -125,7 +125,7 @@ def plot(res: dict, name: str) -> None:
     ax.set_title(f"standing wave, mode {res['mode']}, L = {res['tank_length']:.3f} m, "
                  f"l0 = {res['l0']} m, dt = {res['dt']} s, H = {res['height']} m")
     fig.tight_layout()
-    save_figure("standing_wave", name, fig)
+    save_figure(folder, name, fig)
 
 
 def summary(res: dict) -> str:
@@ -144,7 +144,7 @@ def refit(path: Path) -> None:
                        res["group_velocity"]))
     print(summary(res))
     write_refit(path, res)
-    plot(res, path.stem)
+    plot(res, path.stem, path.parent.name)
 
 
 def main() -> None:
@@ -162,6 +162,9 @@ def main() -> None:
                     help="artificial-viscosity delta during --settle only (default: the "
                          "scene's, as for the wave)")
     ap.add_argument("--name", default="standing_wave")
+    ap.add_argument("--folder", default="standing_wave",
+                    help="results/FOLDER/ receives NAME.json and NAME.png (experiments/quality.py "
+                         "writes its cases to results/quality/)")
     ap.add_argument("--refit", type=Path, nargs="+", default=None,
                     help="recompute the figures of these result JSONs from their series")
     args = ap.parse_args()
@@ -299,8 +302,8 @@ def main() -> None:
                                                              / ke0).round(5).tolist()},
     }
     print(summary(res))
-    write_result("standing_wave", args.name, res, scene=scene)
-    plot(res, args.name)
+    write_result(args.folder, args.name, res, scene=scene)
+    plot(res, args.name, args.folder)
 
 
 if __name__ == "__main__":
