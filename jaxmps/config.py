@@ -77,6 +77,11 @@ class PhysicsConfig:
     collision: bool
     collision_distance: float  # m
     restitution: float
+    # position-level remedy after the correction (jaxmps.stabilise.STABILISER; 'none': off)
+    stabiliser: str = "none"
+    shift_coefficient: float = 2.0  # A of D = A l0 |u| dt
+    shift_max: float = 0.0  # m, cap on a shift
+    ds_distance: float = 0.0  # m, DS pair distance d_s
 
     @property
     def re_source(self) -> float:
@@ -272,7 +277,9 @@ def compile_scene(scene: Scene) -> Config:
         gradient_correction=v["physics.gradient_correction"], det_min=v["physics.det_min"],
         collision=v["physics.collision"],
         collision_distance=v["physics.collision_distance"] * l0,
-        restitution=v["physics.restitution"])
+        restitution=v["physics.restitution"],
+        stabiliser=v["physics.stabiliser"], shift_coefficient=v["physics.shift_coefficient"],
+        shift_max=v["physics.shift_max"] * l0, ds_distance=v["physics.ds_distance"] * l0)
     solver = SolverConfig(
         dtype=v["solver.dtype"], cg_tol=v["solver.cg_tol"], cg_maxiter=v["solver.cg_maxiter"],
         adjoint_tol=v["solver.adjoint_tol"], adjoint_symmetric=v["solver.adjoint_symmetric"],

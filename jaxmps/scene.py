@@ -34,6 +34,7 @@ from jaxmps.models import (
     WARM_START,
 )
 from jaxmps.observables import OBSERVABLE
+from jaxmps.stabilise import STABILISER
 from jaxmps.wavemaker import PADDLE_SIGNAL
 
 __all__ = [
@@ -151,6 +152,17 @@ SCHEMA: dict[str, Key] = {
         _k("physics.collision", bool, False, "-", "inelastic collision guard for close pairs"),
         _k("physics.collision_distance", float, 0.5, "l0", "collision guard distance", 0.1, 1.0),
         _k("physics.restitution", float, 0.2, "-", "collision guard restitution", 0.0, 1.0),
+        _k("physics.stabiliser", str, "none", "-",
+           "position-level remedy after the pressure correction (jaxmps/stabilise.py): 'none', "
+           "'ds' (dynamic stabilisation, Tsuruta et al. 2013), 'shift_fickian' (Fickian "
+           "shifting of inner particles, Taylor-corrected u) or 'shift_ops' (shifting, "
+           "tangential at the free surface, Khayyer et al. 2017)", choices=STABILISER),
+        _k("physics.shift_coefficient", float, 2.0, "-",
+           "shifting: A of the diffusion D = A l0 |u_i| dt (Skillen et al. 2013)", 0.0, 100.0),
+        _k("physics.shift_max", float, 0.2, "l0", "shifting: cap on one step's |dr|", 0.0, 1.0),
+        _k("physics.ds_distance", float, 0.9, "l0",
+           "DS: pairs closer than d_s are separated (openmps: l0 (1 - Courant number), 0.9 at "
+           "its Courant number 0.1)", 0.1, 1.0),
         # solver
         _k("solver.dtype", str, "float32", "-", "floating point precision",
            choices=("float32", "float64")),

@@ -21,6 +21,8 @@ Sub-steps of one step k -> k+1 (time t -> t + dt), each a small pure function ma
     at r*; u, r corrected;
  7. ``boundaries``: a fluid particle behind the paddle's face is put back on it
     (``Paddle.keep_in_front``); the absorber on fluid velocities;
+ 7b. ``stabiliser`` (optional, ``physics.stabiliser``; :mod:`jaxmps.stabilise`): DS or particle
+    shifting on the fluid; a shift (not a motion) is added to the kept n^k as well;
  8. ``diagnostics``; n^k (computed at the start from r^k) is kept as n^{k-1}.
 Coordinates: x from the left wall's inner face (paddle mean face), z = 0 at the bed (m).
 """
@@ -49,6 +51,7 @@ from jaxmps.neighbors import NeighborPlan, make_plan
 from jaxmps.observables import OBSERVABLE
 from jaxmps.pressure import cg_solve, make_operator
 from jaxmps.scene import Scene
+from jaxmps.stabilise import STABILISER, StabiliserSetup, rebase_history
 from jaxmps.state import Diagnostics, Params, State
 from jaxmps.wavemaker import ActiveAbsorption, Paddle, make_paddle
 
@@ -390,6 +393,36 @@ class Model:
 
         return boundaries
 
+    def make_stabiliser(self):
+        """stabiliser(r, u, r*, pairs, n^k) -> (r, u, n^k kept for the next source): the entry
+        of ``physics.stabiliser`` (:mod:`jaxmps.stabilise`), or None for 'none' (not traced).
+
+        A shift moves particles without a velocity: the change it makes to the source-radius
+        number density is added to the kept n^k (:func:`jaxmps.stabilise.rebase_history`), so
+        the next step's source sees the motion only. DS moves them through a velocity (kept
+        as it is)."""
+        ph = self.config.physics
+        if ph.stabiliser == "none":
+            return None
+        remedy = STABILISER[ph.stabiliser]
+        setup = StabiliserSetup(
+            fluid=jnp.asarray(self.fluid_np), has_p=jnp.asarray(self.pressure_np), dt=self.dt,
+            l0=self.particles.l0, re_n=self.re_n, n0_n=self.n0_n, count0=self.count0,
+            det_min=ph.det_min, beta=ph.beta, count_ratio=ph.count_ratio,
+            surface_test=models.SURFACE_TEST[ph.surface_test],
+            shift_coefficient=ph.shift_coefficient, shift_max=ph.shift_max,
+            ds_distance=ph.ds_distance)
+        re_src = self.re_source
+
+        def stabiliser(r_new: Array, u_new: Array, r_star: Array, pairs: Pairs, n_k: Array):
+            r_out, u_out, shift = remedy(setup, r_new, u_new, r_star, pairs.idx, pairs.has_p_j,
+                                         pairs.fluid_j)
+            if shift is not None:
+                n_k = rebase_history(n_k, r_new, shift, pairs.idx, re_src)
+            return r_out, u_out, n_k
+
+        return stabiliser
+
     # -- the step -----------------------------------------------------------------------------
     def make_step(self):
         """Return step(state, params, nbrs) -> (state, nbrs, Diagnostics); pure and jittable."""
@@ -406,6 +439,7 @@ class Model:
         pressure_solve = self.make_pressure_solve()
         correction = self.make_correction()
         boundaries = self.make_boundaries()
+        stabiliser = self.make_stabiliser()
 
         def step(state: State, params: Params, nbrs):
             # 1. neighbours
@@ -426,8 +460,11 @@ class Model:
             p, info = pressure_solve(state, pairs, geom_s, surface, n_star, pr.n_k)
             u_new, r_new = correction(p, u_star, r_star, pairs, geom_s, w_n)
             r_new, u_new = boundaries(r_new, u_new, pr.t1, params, pr.correction)
+            n_kept = pr.n_k
+            if stabiliser is not None:
+                r_new, u_new, n_kept = stabiliser(r_new, u_new, r_star, pairs, n_kept)
             new = State(position=r_new, velocity=u_new, pressure=p,
-                        pressure_prev=state.pressure, n_prev=pr.n_k, time=pr.t1,
+                        pressure_prev=state.pressure, n_prev=n_kept, time=pr.t1,
                         step=state.step + 1, paddle=pr.paddle_state)
             # 8. diagnostics. Minimum fluid pair distance of the positions at r^k.
             geom = pairs.geom
