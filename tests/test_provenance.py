@@ -1,11 +1,12 @@
 """Provenance of the experiments' results (fast: reads files, runs no simulation).
 
 - Every ``experiments/results/...`` path that README.md or docs/*.md quotes exists.
-- Every result JSON that README.md quotes carries the stamp of ``experiments/_common.py``'s
-  ``write_result`` (commit, jax and jaxlib versions, machine, resolved scene, command); no
-  exception.
-- A JSON quoted only in docs/ carries the stamp too, unless experiments/README.md lists it as
-  legacy or superseded: then the paragraph that quotes it must say "legacy" or "superseded".
+- Every result JSON that README.md or docs/*.md quote carries the stamp of
+  ``experiments/_common.py``'s ``write_result`` (commit, date, command, jax and jaxlib versions,
+  machine, resolved scene); no exception: a legacy (unstamped) or superseded-and-unstamped
+  result is not quoted there, only listed in experiments/README.md. A quote is any mention of a
+  result JSON: its path (``experiments/results/<script>/<name>.json``, a link), its short form
+  (``<script>/<name>.json``), its bare file name, or a glob of names (``linear_decay_*.json``).
 - experiments/README.md lists every JSON under experiments/results/ (and nothing else), each
   with a status that starts with current, legacy or superseded; "current" means stamped, and a
   stamped result is not listed as legacy.
@@ -14,6 +15,7 @@
 
 from __future__ import annotations
 
+import fnmatch
 import importlib.util
 import json
 import os
@@ -31,10 +33,11 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "experiments" / "results"
 INDEX = ROOT / "experiments" / "README.md"
-STAMP = ("commit", "jax_version", "jaxlib_version", "machine", "scene", "command")
+STAMP = ("commit", "date", "command", "jax_version", "jaxlib_version", "machine", "scene")
 
 QUOTE = re.compile(r"experiments/results/[\w.\-/]+?\.json")
 FIGURE = re.compile(r"experiments/results/[\w.\-/]+?\.png")
+NAMED = re.compile(r"[\w.\-/*]+\.json")
 INDEX_LINK = re.compile(r"\]\((results/[\w.\-/]+?\.(?:json|png))\)")
 
 
@@ -91,26 +94,43 @@ def test_every_quoted_result_exists(path):
     assert (ROOT / path).is_file(), f"{path} is quoted but does not exist (moved or renamed?)"
 
 
-@pytest.mark.parametrize("path,paragraph", sorted({(q, par) for q, par, _ in README_QUOTES}))
-def test_results_quoted_by_the_readme_carry_provenance(path, paragraph):
-    if _stamped(path):
-        return
-    missing = [k for k in STAMP if k not in json.loads((ROOT / path).read_text())]
-    raise AssertionError(f"README.md quotes {path}, which lacks {missing}: rerun it with the "
-                         "stamp, or quote it from docs/ as legacy")
+def _named(text: str) -> set[str]:
+    """Every result JSON (path from the repository root) that ``text`` names: by path or link,
+    by ``<script>/<name>.json``, by bare file name or by a glob of names."""
+    on_disk = sorted(RESULTS.rglob("*.json"))
+    out = set()
+    for token in NAMED.findall(text):
+        rel = token.split("experiments/results/", 1)[1] if "experiments/results/" in token else token
+        hits = [p for p in on_disk if fnmatch.fnmatch(p.relative_to(RESULTS).as_posix(), rel)]
+        if not hits:  # a bare name, or a path this matching does not anchor: the file name
+            hits = [p for p in on_disk if fnmatch.fnmatch(p.name, rel.rsplit("/", 1)[-1])]
+        out |= {p.relative_to(ROOT).as_posix() for p in hits}
+    return out
 
 
-@pytest.mark.parametrize("path,paragraph,where",
-                         sorted({(q, par, f) for q, par, f in DOCS_QUOTES
-                                 if q not in {r for r, _, _ in README_QUOTES}}))
-def test_results_quoted_only_by_the_docs(path, paragraph, where):
-    status = _index().get(path, "")
-    if status.startswith(("legacy", "superseded")):
-        assert re.search(r"legacy|superseded", paragraph, re.I), (
-            f"{where} quotes {path} ({status.split(';')[0]}) without saying it is legacy or "
-            "superseded in the same paragraph")
-    else:
-        assert _stamped(path), f"{where} quotes {path}, which lacks the provenance stamp"
+QUOTED = sorted({(q, p.relative_to(ROOT).as_posix())
+                 for p in [ROOT / "README.md", *_docs()] if p.name != "scene_keys.md"
+                 for q in _named(p.read_text())})
+
+
+def test_the_quote_detection_sees_every_form():
+    some = "experiments/results/stokes2_seed/stokes2_recommended.json"
+    assert _named(f"see `{some}`") == {some}
+    assert _named("[x](../experiments/results/stokes2_seed/stokes2_recommended.json)") == {some}
+    assert _named("`stokes2_seed/stokes2_recommended.json`") == {some}
+    assert _named("the run (stokes2_recommended.json)") == {some}
+    assert len(_named("`stokes2_seed/stokes2_*.json`")) >= 3
+    assert _named("pyproject.json and results.json") == set()
+
+
+@pytest.mark.parametrize("path,where", QUOTED)
+def test_quoted_results_carry_provenance(path, where):
+    doc = json.loads((ROOT / path).read_text())
+    missing = [k for k in STAMP if doc.get(k) in (None, "", {}, [])]
+    status = _index().get(path, "not listed").split(";")[0]
+    assert not missing, (
+        f"{where} quotes {path} ({status}), which lacks {missing}: quote a stamped result, or "
+        "drop the figure and point to its row in experiments/README.md without naming the file")
 
 
 SHORT = re.compile(r"`([a-z0-9_]+)/([\w.\-]+\.(?:json|png))`")
