@@ -59,7 +59,9 @@ class PhysicsConfig:
     source_radius: str  # 're_n' or 're_lap'
     # model choices (names of the registries in jaxmps.models)
     gradient_reference: str
+    gradient_form: str
     surface_test: str
+    surface_bc: str
     ppe_source: str
     laplacian: str
     av_form: str
@@ -268,6 +270,7 @@ def compile_scene(scene: Scene) -> Config:
         re_n_l0=v["physics.re_n"], re_lap_l0=v["physics.re_lap"],
         source_radius=v["physics.source_radius"],
         gradient_reference=v["physics.gradient_reference"],
+        gradient_form=v["physics.gradient_form"], surface_bc=v["physics.surface_bc"],
         surface_test=v["physics.surface_test"], ppe_source=v["physics.ppe_source"],
         laplacian=v["physics.laplacian"], av_form=v["physics.av_form"],
         av_approaching_only=v["physics.av_approaching_only"], av_walls=v["physics.av_walls"],

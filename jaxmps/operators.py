@@ -31,6 +31,9 @@ __all__ = [
     "piezometric_min",
     "artificial_viscosity",
     "velocity_gradient",
+    "density_rate",
+    "cmps_gradient",
+    "surface_ghost_weight",
 ]
 
 
@@ -191,3 +194,52 @@ def artificial_viscosity(
     s = dot / (r * r + 0.01 * re * re) * (re / r) ** 2 / r
     s = jnp.where(w_mask, s, 0.0)
     return (delta * c / n0) * jnp.einsum("nk,nka->na", s, geom.rij)
+
+
+def density_rate(u: Array, idx: Array, geom: PairGeometry, re: float) -> Array:
+    """Dn/Dt_i = sum_j w'(r) (r_ij . u_ij)/r = -re sum_j (r_ij . u_ij)/r^3 over 0 < r < re, every
+    neighbour in ``idx`` (Khayyer & Gotoh 2009, the HS source); 1/s, shape (N,). The exact
+    time derivative of n_i = sum_j w(r_ij) for the velocities ``u`` (N, 2)."""
+    uij = gather(u, idx) - u[:, None, :]
+    dot = jnp.sum(geom.rij * uij, axis=-1)
+    inside = geom.valid & (geom.r < re)
+    return -re * jnp.sum(jnp.where(inside, dot / geom.r ** 3, 0.0), axis=1)
+
+
+def cmps_gradient(p: Array, p_ref: Array, idx: Array, geom: PairGeometry, w: Array,
+                  n0: float) -> Array:
+    """CMPS gradient (Khayyer & Gotoh 2008): (d/n0) sum_j [(P_i + P_j) - (P^_i + P^_j)]
+    r_ij w_ij / r^2, d = 2; (N, 2). ``p_ref`` (N,) is P^ of every particle, ``w`` zero for
+    excluded pairs. On a regular lattice it equals the standard gradient of P - P^, zero for a
+    linear P (the lattice sums of r_ij w / r^2 vanish)."""
+    q = p - p_ref
+    qj = gather(q, idx)
+    coef = jnp.where(w > 0, (q[:, None] + qj) * w / (geom.r * geom.r), 0.0)
+    return 2.0 * jnp.einsum("nk,nka->na", coef, geom.rij) / n0
+
+
+def surface_ghost_weight(idx: Array, geom: PairGeometry, w: Array, surface: Array,
+                         half_l0: float) -> Array:
+    """Diagonal weight (units of ``w``) of the missing neighbours of i beyond the free surface
+    with P extrapolated linearly to 0 at the true surface; shape (N,).
+
+    The missing neighbours' first moment is m_i = -sum_j w_ij r_ij (a full stencil has none);
+    with P = a h along the outward normal e = m_i/|m_i| (h the depth below the surface), the
+    missing terms sum_j w_ij (P_j - P_i) are -|m_i| P_i / h_i. The depth is
+    h_i = half_l0 + max_j (r_ij . e) over surface-flagged j (i itself included, at 0): the
+    surface lies half a spacing beyond the outer layer. Particles with no surface particle
+    in their stencil get 0. Exact for a hydrostatic P on a flat lattice surface; a diagonal
+    term >= 0, so the PPE stays symmetric positive definite.
+    """
+    m = -jnp.einsum("nk,nka->na", w, geom.rij)
+    norm2 = jnp.sum(m * m, axis=1)
+    has_m = norm2 > (1e-6 * half_l0) ** 2 * (1.0 + jnp.sum(w, axis=1)) ** 2
+    norm = jnp.sqrt(jnp.where(has_m, norm2, 1.0))
+    e = m / norm[:, None]
+    surface_j = gather(surface, idx, fill=False) & (w > 0)
+    along = jnp.sum(geom.rij * e[:, None, :], axis=-1)
+    reach = jnp.max(jnp.where(surface_j, along, -jnp.inf), axis=1)
+    reach = jnp.where(surface, jnp.maximum(reach, 0.0), reach)
+    near = has_m & jnp.isfinite(reach)
+    depth = half_l0 + jnp.maximum(jnp.where(near, reach, 0.0), 0.0)
+    return jnp.where(near, norm / depth, 0.0)

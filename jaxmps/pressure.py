@@ -61,17 +61,22 @@ def make_operator(
     lap_coef: float,
     rho: float,
     alpha_dt2: float,
+    extra_diag: Array | None = None,
 ) -> PPEOperator:
     """Build A from Laplacian weights w_lap (N, K) at r*; ``lap_coef`` = 2d/(lambda0 n0) (1/m^2).
 
     ``is_pressure_j`` (N, K): neighbour j carries a pressure (fluid or wall); ``active`` (N,):
-    row i is an unknown. ``alpha_dt2`` = alpha/dt^2 (1/(Pa s^2)).
+    row i is an unknown. ``alpha_dt2`` = alpha/dt^2 (1/(Pa s^2)). ``extra_diag`` (N,) >= 0, in
+    units of w_lap: weight of images with P = 0 (``physics.surface_bc``), added to the diagonal.
     """
     k = lap_coef / rho
     w_p = jnp.where(is_pressure_j, w_lap, 0.0)
     active_j = gather(active, idx, fill=False)
     w_off = jnp.where(active_j & active[:, None], k * w_p, 0.0)
-    diag = k * jnp.sum(w_p, axis=1) + alpha_dt2
+    w_sum = jnp.sum(w_p, axis=1)
+    if extra_diag is not None:
+        w_sum = w_sum + extra_diag
+    diag = k * w_sum + alpha_dt2
     diag = jnp.where(active, diag, 1.0)
     return PPEOperator(idx=idx, w_off=w_off, diag=diag, active=active)
 

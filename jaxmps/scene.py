@@ -27,9 +27,11 @@ from typing import Any
 from jaxmps.absorber import ABSORBER
 from jaxmps.models import (
     AV_FORM,
+    GRADIENT_FORM,
     GRADIENT_REFERENCE,
     LAPLACIAN,
     PPE_SOURCE,
+    SURFACE_BC,
     SURFACE_TEST,
     WARM_START,
 )
@@ -129,14 +131,21 @@ SCHEMA: dict[str, Key] = {
            "radius of the number density in the PPE source: 're_n' or 're_lap'",
            choices=("re_n", "re_lap")),
         _k("physics.ppe_source", str, "kondo_koshizuka", "-",
-           "PPE source term: 'kondo_koshizuka' (the seed's B, Gamma source)",
+           "PPE source term: 'kondo_koshizuka' (the seed's B, Gamma source), 'hs' (Khayyer-Gotoh "
+           "2009 Dn/Dt from u*, lattice-normalised), 'ecs' (HS plus the 2011 error-compensating "
+           "terms), 'hs_raw'/'ecs_raw' (without the lattice factor)",
            choices=PPE_SOURCE),
         _k("physics.laplacian", str, "standard", "-",
            "Laplacian model of the PPE and the viscosity: 'standard' (Koshizuka's, "
-           "w = re/r - 1)", choices=LAPLACIAN),
+           "w = re/r - 1) or 'hl' (Khayyer-Gotoh 2010, 3 re/r^3, lattice-normalised)",
+           choices=LAPLACIAN),
         _k("physics.surface_test", str, "density_count", "-",
            "free-surface test: 'density_count' (n* < beta n0 and the count test)",
            choices=SURFACE_TEST),
+        _k("physics.surface_bc", str, "dirichlet", "-",
+           "free-surface pressure condition: 'dirichlet' (P = 0 on the surface particles) or "
+           "'ghost' (P = 0 l0/2 beyond them, extrapolated to the missing neighbours)",
+           choices=SURFACE_BC),
         _k("physics.beta", float, 0.97, "-", "free surface if n* < beta n0 (and count test)",
            0.5, 1.0),
         _k("physics.count_ratio", float, 0.85, "-",
@@ -146,6 +155,10 @@ SCHEMA: dict[str, Key] = {
            "reference pressure of the gradient: 'min' (the seed's P^), 'self' (P_i) or "
            "'min_piezometric' (P_i less the neighbourhood's drop in P + rho g z)",
            choices=GRADIENT_REFERENCE),
+        _k("physics.gradient_form", str, "seed", "-",
+           "pressure-gradient form: 'seed' (C_i^-1 (1/n0) sum (P_j - P^_i) ...) or 'cmps' "
+           "(Khayyer-Gotoh 2008, (d/n0) sum (P_i + P_j - P^_i - P^_j) ...)",
+           choices=GRADIENT_FORM),
         _k("physics.gradient_correction", bool, True, "-", "use the corrective matrix C_i"),
         _k("physics.det_min", float, 0.2, "-",
            "fall back to the uncorrected gradient where det(C_i) < det_min / d^2", 0.0, 1.0),

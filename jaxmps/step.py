@@ -15,10 +15,11 @@ Sub-steps of one step k -> k+1 (time t -> t + dt), each a small pure function ma
     absorption, plus the correction from the elevation at its gauge at r^k);
  3. ``collision_guard`` (optional) on close approaching fluid pairs;
  4. ``free_surface``: n* at r*, the surface test (``physics.surface_test``);
- 5. ``pressure_solve``: the PPE (``physics.ppe_source``, ``physics.laplacian``) by
+ 5. ``pressure_solve``: the PPE (``physics.ppe_source``, ``physics.laplacian``,
+    ``physics.surface_bc``) by
     warm-started (``solver.warm_start``) Jacobi CG; optional clamp of P < 0;
- 6. ``correction``: the corrected gradient with the reference ``physics.gradient_reference``
-    at r*; u, r corrected;
+ 6. ``correction``: the gradient (``physics.gradient_form``) with the reference
+    ``physics.gradient_reference`` at r*; u, r corrected;
  7. ``boundaries``: a fluid particle behind the paddle's face is put back on it
     (``Paddle.keep_in_front``); the absorber on fluid velocities;
  7b. ``stabiliser`` (optional, ``physics.stabiliser``; :mod:`jaxmps.stabilise`): DS or particle
@@ -246,7 +247,8 @@ class Model:
             n_k = ops.number_density(ops.weight(geom, re_src))
             acc = jnp.broadcast_to(gvec, vel.shape)
             if nu > 0:
-                acc = acc + nu * ops.laplacian(vel, idx, lap_w(geom, re_lap), self.lap_coef_lap)
+                acc = acc + nu * ops.laplacian(vel, idx, lap_w(geom, re_lap, l0),
+                                               self.lap_coef_lap)
             # Artificial viscosity: always traced, since delta is a traced parameter.
             w_av = ops.weight(geom, re_n)
             grad_u = av_form(vel, idx, geom, jnp.where(pairs.fluid_j, w_av, 0.0), n0_n, det_min)
@@ -315,7 +317,8 @@ class Model:
         return free_surface
 
     def make_pressure_solve(self):
-        """pressure_solve(state, pairs, geom at r*, surface, n*, n^k) -> (P (N,) Pa, CGInfo)."""
+        """pressure_solve(state, pairs, geom at r*, surface, n*, n^k, u*) -> (P (N,) Pa,
+        CGInfo)."""
         ph, so = self.config.physics, self.config.solver
         dt, rho, c = self.dt, ph.rho, ph.c
         scale = 1e-3 / dt if ph.source_scaling == "dimensionless" else 1.0
@@ -328,17 +331,24 @@ class Model:
         n0_src = self.n0_lap if src_lap else self.n0_n
         source = models.PPE_SOURCE[ph.ppe_source]
         lap_w = models.LAPLACIAN[ph.laplacian]
+        surface_bc = models.SURFACE_BC[ph.surface_bc]
         guess_of = models.WARM_START[so.warm_start]
+        l0 = self.particles.l0
+        re_src_l0 = ph.re_lap_l0 if src_lap else ph.re_n_l0
 
         def pressure_solve(state: State, pairs: Pairs, geom_s: ops.PairGeometry,
-                           surface: Array, n_star: Array, n_k: Array):
-            active = has_p & ~surface
+                           surface: Array, n_star: Array, n_k: Array, u_star: Array):
             if src_lap:
                 n_star = ops.number_density(ops.weight(geom_s, re_src))
-            rhs = source(n_star, n_k, state.n_prev, n0_src, dt, b_coef, gamma_coef)
-            rhs = jnp.where(active, rhs, 0.0)
-            op = make_operator(pairs.idx, lap_w(geom_s, re_lap), pairs.has_p_j, active,
-                               self.lap_coef_lap, rho, alpha_dt2)
+            ctx = models.SourceContext(
+                n_star=n_star, n_k=n_k, n_prev=state.n_prev, n0=n0_src, dt=dt, b_coef=b_coef,
+                gamma_coef=gamma_coef, rho=rho, re=re_src, re_l0=re_src_l0, idx=pairs.idx,
+                u_star=u_star, geom_star=geom_s, u_k=state.velocity, geom_k=pairs.geom)
+            rhs = jnp.where(has_p & ~surface, source(ctx), 0.0)
+            w_lap = lap_w(geom_s, re_lap, l0)
+            active, extra_diag = surface_bc(pairs.idx, geom_s, w_lap, surface, has_p, l0)
+            op = make_operator(pairs.idx, w_lap, pairs.has_p_j, active,
+                               self.lap_coef_lap, rho, alpha_dt2, extra_diag)
             guess = guess_of(state.pressure, state.pressure_prev)
             p, info = cg_solve(op, rhs, guess, tol=so.cg_tol, maxiter=so.cg_maxiter,
                                adjoint_tol=so.adjoint_tol, symmetric=so.adjoint_symmetric)
@@ -356,6 +366,7 @@ class Model:
         ph = self.config.physics
         dt, rho, g = self.dt, ph.rho, ph.g
         reference = models.GRADIENT_REFERENCE[ph.gradient_reference]
+        gradient = models.GRADIENT_FORM[ph.gradient_form]
         fluid = jnp.asarray(self.fluid_np)
         n0_n = self.n0_n
 
@@ -363,8 +374,8 @@ class Model:
                        geom_s: ops.PairGeometry, w_n: Array):
             w_g = jnp.where(pairs.has_p_j, w_n, 0.0)
             p_hat = reference(p, r_star, pairs.idx, w_g, rho * g)
-            grad = ops.gradient(p, p_hat, pairs.idx, geom_s, w_g, n0_n, ph.gradient_correction,
-                                ph.det_min)
+            grad = gradient(p, p_hat, pairs.idx, geom_s, w_g, n0_n, ph.gradient_correction,
+                            ph.det_min)
             u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
             r_new = jnp.where(fluid[:, None], r_star + dt * (u_new - u_star), r_star)
             return u_new, r_new
@@ -457,7 +468,7 @@ class Model:
             if collision_guard is not None:
                 u_star, r_star = collision_guard(u_star, r_star, pairs)
             geom_s, w_n, surface, n_star = free_surface(r_star, idx)
-            p, info = pressure_solve(state, pairs, geom_s, surface, n_star, pr.n_k)
+            p, info = pressure_solve(state, pairs, geom_s, surface, n_star, pr.n_k, u_star)
             u_new, r_new = correction(p, u_star, r_star, pairs, geom_s, w_n)
             r_new, u_new = boundaries(r_new, u_new, pr.t1, params, pr.correction)
             n_kept = pr.n_k
