@@ -9,7 +9,11 @@ perturbation shrinks is a noise floor (float32 and CG tolerance), one that depen
 perturbation at larger ones is non-linear (discrete events: free-surface flags, collisions,
 clamps). Writes experiments/results/horizon_smoothness/horizon_smoothness.json.
 
-    python experiments/horizon_smoothness.py [--horizons 1 2 4]
+    python experiments/horizon_smoothness.py [--horizons 1 2 4] [--set key=value ...]
+        [--name horizon_smoothness]
+
+``--set`` changes the scheme (e.g. a configuration of experiments/quality.py), ``--name`` the
+JSON's stem.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from _common import write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.rollout import make_rollout  # noqa: E402
+from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.simulate import Runner  # noqa: E402
 from jaxmps.step import default_params  # noqa: E402
 
@@ -36,8 +41,11 @@ SOLVER = {"float32": {"solver.cg_tol": 1e-5}, "float64": {"solver.cg_tol": 1e-12
                                                         "solver.cg_maxiter": 3000}}
 
 
+SETS: dict = {}
+
+
 def study_scene(horizon: float, dtype: str):
-    return load_scene("small_flume", {"time.duration": horizon, "solver.dtype": dtype,
+    return load_scene("small_flume", {**SETS, "time.duration": horizon, "solver.dtype": dtype,
                                       **SOLVER[dtype]})
 
 
@@ -62,11 +70,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizons", type=float, nargs="+", default=[1.0, 2.0, 4.0])
     ap.add_argument("--perturbations", type=float, nargs="+", default=[1e-6, 1e-4, 1e-2])
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--name", default="horizon_smoothness")
     args = ap.parse_args()
+    SETS.update(dict(parse_override(a) for a in args.sets))
     out = [study(h, d, args.perturbations) for h in args.horizons
            for d in ("float32", "float64")]
-    write_result("horizon_smoothness", "horizon_smoothness", {
-        "scene_name": "small_flume", "parameter": "delta", "studies": out},
+    write_result("horizon_smoothness", args.name, {
+        "scene_name": "small_flume", "parameter": "delta", "sets": args.sets, "studies": out},
         scene={f"{d}_{h:g}s": study_scene(h, d) for h in args.horizons
                for d in ("float32", "float64")})
 

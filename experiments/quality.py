@@ -23,13 +23,15 @@ wall's inner face, z = 0 at the bed; SI units):
 - ``linear`` (c): the ``linear`` flume with H = 0.03 m at the seed spacing (l0 = 0.016 m),
   20 s, gauges every 0.5 m from 1.5 to 6.5 m: the heights against linear theory at 2, 4, 6 m and
   the incident wave's spatial decay mu (``metrics.incident_decay_fit``).
+- ``default``: the main job (the ``default`` flume, one run on the regular lattice): heights,
+  R and RMSE at 2 / 4 / 6 m and its wall time.
 - ``scatter_small`` / ``scatter_default`` (d): ``--members`` (default 8) runs of
   ``small_flume`` / ``default`` that differ only by ``particles.seed`` with
   ``particles.jitter = 1e-4`` (l0): the standard deviation over members of each gauge's mean
   zero-down-crossing height and of the incident height (two-gauge separation on small_flume,
   three-gauge on default), relative to the members' mean.
 - ``seed`` / ``seed025`` (e): ``stokes2`` (the seed case, l0 = 0.016 m, dt = 2 ms) and the
-  same at l0 = 0.025 m with dt = 4 ms (the speed study's front setting, 17,876 particles):
+  same at l0 = 0.025 m with dt = 4 ms (the speed study's front setting, about 18,000 particles):
   heights, R (unfitted and phase-fitted) and RMSE at 2 / 4 / 6 m. ``--reuse JSON`` takes a
   stamped stokes2 run of the same resolved scene instead of running it again.
 - cost (f): every part records wall time, particle count, steps and CG iterations per step.
@@ -68,8 +70,8 @@ from jaxmps.step import default_params, make_model  # noqa: E402
 from jaxmps.trajectory import trajectory  # noqa: E402
 
 FOLDER = "quality"
-PARTS = ("still", "still60", "standing", "standing_coarse", "linear", "scatter_small",
-         "scatter_default", "seed", "seed025")
+PARTS = ("still", "still60", "standing", "standing_coarse", "linear", "default",
+         "scatter_small", "scatter_default", "seed", "seed025")
 STANDING = {"standing": (0.016, (0.03, 0.06, 0.15)), "standing_coarse": (0.032, (0.06, 0.12))}
 JITTER = 1e-4
 
@@ -363,6 +365,10 @@ def table() -> None:
         add(f"linear H=0.03: height error at {x} m (%)", "|.| <= 5",
             lambda p, i=i: 100 * p["linear"]["gauges"][i]["height_error"])
     add("linear H=0.03: decay mu (1/m)", "-", lambda p: p["linear"]["decay_fit"]["mu"])
+    for i, x in enumerate((2, 4, 6)):
+        add(f"default: height error at {x} m (%)", "|.| <= 4",
+            lambda p, i=i: 100 * p["default"]["gauges"][i]["height_error"])
+    add("default: wall time (s)", "<= today's", lambda p: p["default"]["wall_time_s"])
     add("scatter small_flume: incident height std (%)", "<= 0.5",
         lambda p: 100 * p["scatter_small"]["incident_height_std_relative"])
     add("scatter default: max gauge height std (%)", "<= 1",
@@ -397,12 +403,46 @@ def table() -> None:
     scenes = {f"{c}.{part}": (v["scene"] if isinstance(v["scene"], str)
                               else next(iter(v["scene"].values())))
               for c, parts in data.items() for part, v in parts.items()}
-    write_result(FOLDER, "table", {
+    path = write_result(FOLDER, "table", {
         "configs": configs, "config_sets": sets,
         "rows": [{"figure": f, "target": t, "values": v} for f, t, v in rows],
         "sources": sorted(f"{c}.{p}.json" for c, ps in data.items() for p in ps)},
         scene=scenes)
     print(md)
+    index(path)
+
+
+INDEX = Path(__file__).resolve().parent / "README.md"
+START, END = "<!-- quality-index: start -->\n", "<!-- quality-index: end -->"
+
+
+def index(table_path: Path) -> None:
+    """Rewrite the rows of experiments/README.md's quality section (between its markers): one
+    row per JSON under results/quality/, with its command, run time and status."""
+    rows = ["| JSON | recorded command | run time here | status |", "|---|---|---|---|"]
+    for p in sorted((RESULTS / FOLDER).glob("*.json")):
+        d = json.loads(p.read_text())
+        png = p.with_suffix(".png")
+        link = f"[{p.name}](results/{FOLDER}/{p.name})" + (
+            f" ([png](results/{FOLDER}/{png.name}))" if png.is_file() else "")
+        wall = d.get("wall_time_s")
+        if wall is None and "cases" in d:
+            wall = sum(c["wall_time_s"] for c in d["cases"].values())
+        run = f"{wall:,.0f} s" if isinstance(wall, int | float) else "-"
+        what = ("the combined table" if p.stem == "table" else
+                f"configuration `{d.get('config')}`, part `{d.get('part')}`"
+                if "part" in d else "a case of a standing part")
+        if "reused_from" in d:
+            what += f" (figures of {d['reused_from']['json']}, not rerun)"
+        cmd = d["command"].replace("|", "\\|")
+        rows.append(f"| {link} | `{cmd}` | {run} | current: {what} |")
+    text = INDEX.read_text()
+    if START not in text or END not in text:
+        raise SystemExit(f"{INDEX}: the quality section's markers are missing")
+    pre, rest = text.split(START, 1)
+    post = rest.split(END, 1)[1]
+    INDEX.write_text(pre + START + "\n".join(rows) + "\n" + END + post)
+    print(f"wrote {INDEX} (quality rows)")
 
 
 def main() -> None:
@@ -434,6 +474,9 @@ def main() -> None:
             out, scene = part_standing(args.config, sets, part, args.sets)
         elif part == "linear":
             out, scene = part_linear(args.config, sets)
+        elif part == "default":
+            out, scene = _flume("default", {"output.frame_interval": 0.0, **sets})
+            out.pop("t"), out.pop("eta")
         elif part == "scatter_small":
             out, scene = part_scatter(args.config, sets, "small_flume", args.members)
         elif part == "scatter_default":

@@ -110,7 +110,9 @@ def test_vmap_over_params_equals_single_runs():
 
 @pytest.mark.slow
 def test_checkpoint_plans_and_truncation_keep_the_forward_and_the_first_block_gradient():
-    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.2})
+    # 0.1 s: 10 samples, two blocks of 5 for the truncation (the plans' programs compile
+    # four times; the horizon is short to keep that affordable).
+    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.1})
     p0 = default_params(scene)
     capacity = Runner(scene).run(p0).capacity + 8
     exact = make_rollout(scene, capacity)
