@@ -130,7 +130,12 @@ def part_still(config: str, sets: dict, duration: float) -> dict:
     jax.block_until_ready(scal)
     wall = time.perf_counter() - t0
     if bool(nbrs.did_buffer_overflow):
-        raise SystemExit("still: the neighbour list overflowed; raise solver.capacity_multiplier")
+        # The particles compacted beyond the list's capacity (x1.5 of the lattice's): a failure
+        # of the scheme in this tank, recorded as such.
+        return {"scene_name": "hydrostatic", "overrides": over, "duration_s": duration,
+                "particles": model.n, "wall_time_s": wall,
+                "failed": "the neighbour list overflowed: the particles compacted beyond "
+                          "solver.capacity_multiplier times the lattice's neighbour count"}, scene
     t = (np.arange(n_samples) + 1) * every * model.dt
     after = t > 2.0
     scal = np.asarray(scal, np.float64)
@@ -186,7 +191,12 @@ def part_standing(config: str, sets: dict, part: str, set_args: list[str]) -> tu
                *[a for s in set_args for a in ("--set", s)],
                "--folder", FOLDER, "--name", name]
         print(" ".join(cmd), flush=True)
-        subprocess.run(cmd, check=True)
+        done = subprocess.run(cmd)
+        if done.returncode != 0:  # recorded as a failed case; the other heights still run
+            cases[f"H{h:g}"] = {"height": h, "particles_per_height": h / l0, "gamma": None,
+                                "failed": f"standing_wave.py exited {done.returncode}",
+                                "wall_time_s": 0.0}
+            continue
         r = json.loads((RESULTS / FOLDER / f"{name}.json").read_text())
         scenes[name] = r["scene"]
         cases[f"H{h:g}"] = {
@@ -314,6 +324,8 @@ def part_scatter(config: str, sets: dict, scene_name: str, members: int) -> tupl
 
 # -- the table --------------------------------------------------------------------------------
 def _fmt(v, spec=".3g") -> str:
+    if isinstance(v, str):
+        return v
     return "-" if v is None else format(v, spec)
 
 
@@ -339,6 +351,7 @@ def table() -> None:
                 vals[c] = None
         rows.append((figure, target, vals))
 
+    add("still: failed", "-", lambda p: p["still"].get("failed") and "FAILED")
     add("still: rms speed after 2 s (mm/s)", "<= 1",
         lambda p: 1e3 * p["still"]["rms_speed_after_2s"])
     add("still: max speed after 2 s (mm/s)", "<= 5",

@@ -210,6 +210,16 @@ def _ecs_normalised(ctx: SourceContext) -> Array:
     return _ecs(ctx, True)
 
 
+@PPE_SOURCE.register("hs_gamma")
+def _hs_gamma(ctx: SourceContext) -> Array:
+    """HS with the Kondo-Koshizuka density-error term (our variant, not from a paper): the
+    lattice-normalised c (Dn/Dt)* / (n0 dt) of ``hs`` plus Gamma (n^k - n0) / n0. HS and ECS
+    alone carry no restoring term at rest ((Dn/Dt)^k is zero there), and in the still tank the
+    particles compacted until the neighbour list overflowed (experiments/quality.py, parts
+    still of ``hs`` and ``ecs``); the Gamma term pulls n back to n0 as the seed's source does."""
+    return _hs(ctx, True) + ctx.gamma_coef * (ctx.n_k - ctx.n0) / ctx.n0
+
+
 @PPE_SOURCE.register("ecs_raw")
 def _ecs_raw(ctx: SourceContext) -> Array:
     """ECS without the lattice factor (as openmps writes it)."""

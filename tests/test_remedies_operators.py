@@ -112,6 +112,21 @@ def test_ecs_is_hs_at_reference_density_and_adds_the_dynamic_terms():
     assert np.allclose(np.asarray(raw)[inner] * c, np.asarray(want)[inner], rtol=1e-4)
 
 
+def test_hs_gamma_is_hs_plus_the_density_error_term():
+    pos, p, idx, geom, centre, inner = _setup(2.1)
+    k = lattice_constants(2.1)
+    u_star = jnp.asarray(-(pos - pos.mean(axis=0)))
+    n_ref = jnp.full((len(pos),), k.n0)
+    ctx = _ctx(geom, idx, u_star, n_ref, 2.1)
+    assert np.allclose(np.asarray(models.PPE_SOURCE["hs_gamma"](ctx)),
+                       np.asarray(models.PPE_SOURCE["hs"](ctx)), rtol=1e-6, atol=1e-3)
+    # at rest with n^k = 1.01 n0 only the Gamma term is left: Gamma * 0.01 (1/s^2)
+    rest = _ctx(geom, idx, jnp.zeros_like(u_star), n_ref * 1.01, 2.1)
+    got = np.asarray(models.PPE_SOURCE["hs_gamma"](rest))
+    assert np.allclose(got, rest.gamma_coef * 0.01, rtol=1e-4)
+    assert np.allclose(np.asarray(models.PPE_SOURCE["hs"](rest)), 0.0, atol=1e-6)
+
+
 def test_kondo_koshizuka_entry_is_the_seed_source():
     pos, p, idx, geom, centre, inner = _setup(2.1)
     rng = np.random.default_rng(1)
