@@ -100,7 +100,7 @@ def _named(text: str) -> set[str]:
     on_disk = sorted(RESULTS.rglob("*.json"))
     out = set()
     for token in NAMED.findall(text):
-        rel = token.split("experiments/results/", 1)[1] if "experiments/results/" in token else token
+        rel = token.split("experiments/results/", 1)[-1]
         hits = [p for p in on_disk if fnmatch.fnmatch(p.relative_to(RESULTS).as_posix(), rel)]
         if not hits:  # a bare name, or a path this matching does not anchor: the file name
             hits = [p for p in on_disk if fnmatch.fnmatch(p.name, rel.rsplit("/", 1)[-1])]
