@@ -1,4 +1,5 @@
-"""Stabilise: position-level remedies applied after the pressure correction (``physics.stabiliser``).
+"""Stabilise: position-level remedies applied after the pressure correction
+(``physics.stabiliser``).
 
 Owns the registry :data:`STABILISER` and its entries, dynamic stabilisation (``ds``) and particle
 shifting with a Taylor correction of the velocity (``shift_fickian``, ``shift_ops``); must not
