@@ -1,6 +1,6 @@
-"""A coarse short flume (8 m, l0 = 0.04 m, about 4k particles, 12 s): the generated second-order
-wave's height and phase at the gauges match Stokes theory within coarse-resolution tolerances.
-The seed-resolution check is experiments/stokes2_seed.py."""
+"""A coarse short flume (8 m, l0 = 0.04 m, dt = 4 ms, about 4k particles, 12 s): the generated
+second-order wave's height and phase at the gauges match Stokes theory within coarse-resolution
+tolerances. The seed-resolution check is experiments/stokes2_seed.py."""
 
 import numpy as np
 import pytest
@@ -9,15 +9,14 @@ from jaxmps import load_scene
 from jaxmps.analysis import score_gauges
 from jaxmps.simulate import Runner
 
-# The seed case with the settings these tests/results were recorded with (c = 100 m/s).
-SEED = "stokes2_seed_literal"
-
 
 @pytest.fixture(scope="module")
 def coarse_flume():
-    scene = load_scene(SEED, {
+    # The seed's wave at the main job's numerics (l0 = 0.04 m, dt = 4 ms, c = 50 m/s, as the
+    # `default` scene), on a shorter flume.
+    scene = load_scene("stokes2", {
         "flume.length": 8.0, "absorber.length": 3.0, "gauges.x": [2.0, 3.0],
-        "particles.spacing": 0.04, "time.dt": 0.002, "time.duration": 12.0,
+        "particles.spacing": 0.04, "time.dt": 0.004, "physics.c": 50.0, "time.duration": 12.0,
         "output.frame_interval": 0.0})
     res = Runner(scene).run()
     return scene, res
