@@ -7,7 +7,7 @@ steps (1e-4, the headline, and 1e-6): where they disagree with each other the lo
 longer smooth at that scale (see experiments/horizon_smoothness.py), and no gradient can match
 them. Writes experiments/results/gradcheck/gradcheck.json with the step sizes used.
 
-    python experiments/gradcheck.py [--steps 100 1000 3000]
+    python experiments/gradcheck.py [--steps 100 1000 3000] [--name gradcheck]
 """
 
 from __future__ import annotations
@@ -81,6 +81,7 @@ def check(steps: int, h: list[float]) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, nargs="+", default=[100, 1000, 3000])
+    ap.add_argument("--name", default="gradcheck", help="the JSON's stem in results/gradcheck/")
     ap.add_argument("--h", type=float, nargs="+", default=[1e-4, 1e-6],
                     help="relative finite-difference steps (the first is the headline)")
     args = ap.parse_args()
@@ -90,7 +91,7 @@ def main() -> None:
         rows.append(r)
         print(s, {k: [f"{x['rel_error']:.2e}" for x in v["fd"]]
                   for k, v in r["params"].items()}, flush=True)
-    write_result("gradcheck", "gradcheck", {
+    write_result("gradcheck", args.name, {
         "runs": rows, "particles_scene": SMALL_FLUME,
         "acceptance": "rel_error <= 1e-3 at 100 steps"},
         scene={f"steps_{s}": load_scene(SEED, {**SMALL_FLUME, "time.duration": s * 0.002})

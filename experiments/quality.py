@@ -20,6 +20,8 @@ wall's inner face, z = 0 at the bed; SI units):
   after 12 s (kinetic + potential, in units of the wave energy set) and the kinetic energy
   outside the mode. ``standing_coarse``: the same at l0 = 0.032 m (H = 0.06 / 0.12 m: 1.9 /
   3.75 per height), a quick screen (about a minute a case here).
+- ``standing_coarse_ens``: ``standing_coarse`` on ``--members`` jittered lattices (1e-4 l0,
+  seeds 1..members): the mean and standard deviation of gamma per height.
 - ``linear`` (c): the ``linear`` flume with H = 0.03 m at the seed spacing (l0 = 0.016 m),
   20 s, gauges every 0.5 m from 1.5 to 6.5 m: the heights against linear theory at 2, 4, 6 m and
   the incident wave's spatial decay mu (``metrics.incident_decay_fit``).
@@ -70,7 +72,8 @@ from jaxmps.step import default_params, make_model  # noqa: E402
 from jaxmps.trajectory import trajectory  # noqa: E402
 
 FOLDER = "quality"
-PARTS = ("still", "still60", "standing", "standing_coarse", "linear", "default",
+PARTS = ("still", "still60", "standing", "standing_coarse", "standing_coarse_ens", "linear",
+         "default",
          "scatter_small", "scatter_default", "seed", "seed025")
 STANDING = {"standing": (0.016, (0.03, 0.06, 0.15)), "standing_coarse": (0.032, (0.06, 0.12))}
 JITTER = 1e-4
@@ -179,12 +182,40 @@ def part_still(config: str, sets: dict, duration: float) -> dict:
 
 
 # -- (b) standing wave ------------------------------------------------------------------------
-def part_standing(config: str, sets: dict, part: str, set_args: list[str]) -> tuple[dict, dict]:
+def part_standing_ens(config: str, set_args: list[str], members: int) -> tuple[dict, dict]:
+    """``standing_coarse`` on ``members`` jittered lattices (seeds 1..members): the mean and
+    the standard deviation of gamma per height, since one run's gamma is a draw."""
+    cases, scenes = {}, {}
+    for seed in range(1, members + 1):
+        extra = [f"particles.jitter={JITTER}", f"particles.seed={seed}"]
+        out, sc = part_standing(config, {}, "standing_coarse", set_args + extra,
+                                suffix=f"_seed{seed}")
+        scenes.update(sc)
+        for key, case in out["cases"].items():
+            cases.setdefault(key, []).append(case)
+    summary = {}
+    for key, runs in cases.items():
+        g = np.asarray([c["gamma"] for c in runs if c.get("gamma") is not None], np.float64)
+        e = np.asarray([c["energy_remaining_end"] for c in runs
+                        if c.get("energy_remaining_end") is not None], np.float64)
+        summary[key] = {"height": runs[0]["height"],
+                        "particles_per_height": runs[0]["particles_per_height"],
+                        "members": len(runs), "failed": sum(c.get("gamma") is None for c in runs),
+                        "gamma_mean": float(g.mean()) if g.size else None,
+                        "gamma_std": float(g.std(ddof=1)) if g.size > 1 else None,
+                        "gamma": g.tolist(),
+                        "energy_remaining_mean": float(e.mean()) if e.size else None,
+                        "wall_time_s": float(sum(c["wall_time_s"] for c in runs))}
+    return {"l0": STANDING["standing_coarse"][0], "jitter_l0": JITTER, "cases": summary}, scenes
+
+
+def part_standing(config: str, sets: dict, part: str, set_args: list[str],
+                  suffix: str = "") -> tuple[dict, dict]:
     """Runs standing_wave.py once per height (a process each); collects their figures."""
     l0, heights = STANDING[part]
     cases, scenes = {}, {}
     for h in heights:
-        name = f"{config}.{part}_H{h:g}"
+        name = f"{config}.{part}_H{h:g}{suffix}"
         cmd = [sys.executable, str(Path(__file__).with_name("standing_wave.py")),
                "--duration", "12", "--settle", "3", "--height", str(h),
                "--set", f"particles.spacing={l0}", "--set", "time.dt=0.002",
@@ -323,6 +354,11 @@ def part_scatter(config: str, sets: dict, scene_name: str, members: int) -> tupl
 
 
 # -- the table --------------------------------------------------------------------------------
+def _at(part: dict, x: float) -> dict:
+    """The gauge score at x (m) of a part's ``gauges`` list."""
+    return next(g for g in part["gauges"] if abs(g["x"] - x) < 1e-9)
+
+
 def _fmt(v, spec=".3g") -> str:
     if isinstance(v, str):
         return v
@@ -356,14 +392,14 @@ def table() -> None:
         lambda p: 1e3 * p["still"]["rms_speed_after_2s"])
     add("still: max speed after 2 s (mm/s)", "<= 5",
         lambda p: 1e3 * p["still"]["max_speed_after_2s"])
-    add("still: area drift over 10 s (%)", "|.| <= 0.3",
+    add("still: area drift over 10 s (%)", "abs <= 0.3",
         lambda p: 100 * p["still"]["area_drift_end"])
     add("still: slosh amplitude (mm)", "-", lambda p: 1e3 * p["still"]["slosh_amplitude_after_2s"])
     add("still: surface particles (mean / top row)", "1",
         lambda p: p["still"]["surface_count_mean_after_2s"] / p["still"]["surface_count_top_row"])
     add("still: min pair distance (l0)", "no clustering",
         lambda p: p["still"]["min_pair_distance_over_l0_after_2s"])
-    add("still60: area drift over 60 s (%)", "|.| <= 0.3",
+    add("still60: area drift over 60 s (%)", "abs <= 0.3",
         lambda p: 100 * p["still60"]["area_drift_end"])
     for h, per in ((0.03, 1.9), (0.06, 3.75), (0.15, 9.4)):
         tgt = {0.03: "<= 0.01", 0.06: "<= 0.005"}.get(h, "-")
@@ -374,28 +410,32 @@ def table() -> None:
     for h, per in ((0.06, 1.9), (0.12, 3.75)):
         add(f"standing_coarse: gamma, {per} per H (1/s)", "-",
             lambda p, h=h: p["standing_coarse"]["cases"][f"H{h:g}"]["gamma"])
-    for i, x in enumerate((2, 4, 6)):
-        add(f"linear H=0.03: height error at {x} m (%)", "|.| <= 5",
-            lambda p, i=i: 100 * p["linear"]["gauges"][i]["height_error"])
+        add(f"standing_coarse_ens: gamma mean, {per} per H (1/s)", "-",
+            lambda p, h=h: p["standing_coarse_ens"]["cases"][f"H{h:g}"]["gamma_mean"])
+        add(f"standing_coarse_ens: gamma std, {per} per H (1/s)", "-",
+            lambda p, h=h: p["standing_coarse_ens"]["cases"][f"H{h:g}"]["gamma_std"])
+    for x in (2, 4, 6):
+        add(f"linear H=0.03: height error at {x} m (%)", "abs <= 5",
+            lambda p, x=x: 100 * _at(p["linear"], x)["height_error"])
     add("linear H=0.03: decay mu (1/m)", "-", lambda p: p["linear"]["decay_fit"]["mu"])
-    for i, x in enumerate((2, 4, 6)):
-        add(f"default: height error at {x} m (%)", "|.| <= 4",
-            lambda p, i=i: 100 * p["default"]["gauges"][i]["height_error"])
+    for x in (2, 4, 6):
+        add(f"default: height error at {x} m (%)", "abs <= 4",
+            lambda p, x=x: 100 * _at(p["default"], x)["height_error"])
     add("default: wall time (s)", "<= today's", lambda p: p["default"]["wall_time_s"])
     add("scatter small_flume: incident height std (%)", "<= 0.5",
         lambda p: 100 * p["scatter_small"]["incident_height_std_relative"])
     add("scatter default: max gauge height std (%)", "<= 1",
         lambda p: 100 * max(p["scatter_default"]["height_std_relative"]))
-    add("default: max |height error| over members' mean (%)", "<= 4",
+    add("default: max abs height error of the members' mean (%)", "<= 4",
         lambda p: 100 * max(abs(e) for e in p["scatter_default"]["height_error_mean"]))
     for part, lab in (("seed", "seed l0=0.016"), ("seed025", "seed l0=0.025")):
-        for i, x in enumerate((2, 4, 6)):
-            add(f"{lab}: height error at {x} m (%)", "|.| <= 2" if part == "seed" else "<= 4",
-                lambda p, i=i, part=part: 100 * p[part]["gauges"][i]["height_error"])
+        for x in (2, 4, 6):
+            add(f"{lab}: height error at {x} m (%)", "abs <= 2" if part == "seed" else "abs <= 4",
+                lambda p, x=x, part=part: 100 * _at(p[part], x)["height_error"])
             add(f"{lab}: R phase-fitted at {x} m", ">= 0.997" if part == "seed" else "-",
-                lambda p, i=i, part=part: p[part]["gauges"][i]["R_phase_fitted"])
+                lambda p, x=x, part=part: _at(p[part], x)["R_phase_fitted"])
             add(f"{lab}: RMSE at {x} m (mm)", "<= 6" if part == "seed" else "<= 7.5",
-                lambda p, i=i, part=part: 1e3 * p[part]["gauges"][i]["RMSE"])
+                lambda p, x=x, part=part: 1e3 * _at(p[part], x)["RMSE"])
     for part in ("still", "standing", "scatter_default", "seed"):
         add(f"cost: {part} wall time (s)", "-", lambda p, part=part: (
             sum(c["wall_time_s"] for c in p[part]["cases"].values()) if part == "standing"
@@ -445,6 +485,8 @@ def index(table_path: Path) -> None:
         what = ("the combined table" if p.stem == "table" else
                 f"configuration `{d.get('config')}`, part `{d.get('part')}`"
                 if "part" in d else "a case of a standing part")
+        if "part" not in d and "_seed" in p.stem:
+            what = "a member of a standing_coarse_ens part"
         if "reused_from" in d:
             what += f" (figures of {d['reused_from']['json']}, not rerun)"
         cmd = d["command"].replace("|", "\\|")
@@ -483,6 +525,8 @@ def main() -> None:
         print(f"== {args.config}: {part}", flush=True)
         if part in ("still", "still60"):
             out, scene = part_still(args.config, sets, 10.0 if part == "still" else 60.0)
+        elif part == "standing_coarse_ens":
+            out, scene = part_standing_ens(args.config, args.sets, args.members)
         elif part in STANDING:
             out, scene = part_standing(args.config, sets, part, args.sets)
         elif part == "linear":

@@ -133,7 +133,8 @@ SCHEMA: dict[str, Key] = {
         _k("physics.ppe_source", str, "kondo_koshizuka", "-",
            "PPE source term: 'kondo_koshizuka' (the seed's B, Gamma source), 'hs' (Khayyer-Gotoh "
            "2009 Dn/Dt from u*, lattice-normalised), 'ecs' (HS plus the 2011 error-compensating "
-           "terms), 'hs_raw'/'ecs_raw' (without the lattice factor)",
+           "terms), 'hs_gamma' (HS plus the Gamma term), 'hs_raw'/'ecs_raw' (without the lattice "
+           "factor)",
            choices=PPE_SOURCE),
         _k("physics.laplacian", str, "standard", "-",
            "Laplacian model of the PPE and the viscosity: 'standard' (Koshizuka's, "
