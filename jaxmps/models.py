@@ -88,6 +88,8 @@ class SourceContext(NamedTuple):
     geom_star: ops.PairGeometry
     u_k: Array
     geom_k: ops.PairGeometry
+
+
 AV_FORM = Registry(
     "physics.av_form",
     "artificial viscosity's velocity-difference form: fn(velocity (N, 2), idx, geom, w (N, K) "
