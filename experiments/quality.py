@@ -67,7 +67,7 @@ from jaxmps import load_scene, metrics, simulate  # noqa: E402
 from jaxmps.analysis import score_gauges, wave_case, window  # noqa: E402
 from jaxmps.gauges import column_mass  # noqa: E402
 from jaxmps.observables import OBSERVABLE  # noqa: E402
-from jaxmps.scene import parse_override  # noqa: E402
+from jaxmps.scene import from_toml, parse_override  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
 from jaxmps.trajectory import trajectory  # noqa: E402
 
@@ -268,22 +268,12 @@ def part_linear(config: str, sets: dict) -> tuple[dict, object]:
     return out, scene
 
 
-def _physics_toml(toml_text: str) -> dict:
-    """A resolved scene's values without its name and output keys (what a run's figures
-    depend on)."""
-    import tomllib
-
-    flat = {}
-
-    def walk(d, prefix=""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                walk(v, f"{prefix}{k}.")
-            else:
-                flat[f"{prefix}{k}"] = v
-
-    walk(tomllib.loads(toml_text))
-    return {k: v for k, v in flat.items() if k != "name" and not k.startswith("output.")}
+def _physics_values(toml_text: str) -> dict:
+    """A resolved scene's values (``from_toml``: keys added since it ran take their
+    defaults, which keep the behaviour it had) without its name and output keys, the ones a
+    run's figures do not depend on."""
+    values = from_toml(toml_text).values
+    return {k: v for k, v in values.items() if k != "name" and not k.startswith("output.")}
 
 
 def part_seed(config: str, sets: dict, spacing: float | None,
@@ -295,12 +285,8 @@ def part_seed(config: str, sets: dict, spacing: float | None,
         # score_gauges: its figures are this part's; nothing is rerun.
         scene = load_scene("stokes2", over)
         src = json.loads(Path(reuse).read_text())
-        from jaxmps.scene import SCHEMA
-
-        a, b = _physics_toml(src["scene"]), _physics_toml(scene.to_toml())
-        # Keys added after the source ran default to the behaviour it had.
-        differ = sorted(k for k in set(a) | set(b)
-                        if a.get(k, SCHEMA[k].default if k in SCHEMA else None) != b.get(k))
+        a, b = _physics_values(src["scene"]), _physics_values(scene.to_toml())
+        differ = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
         if differ:
             raise SystemExit(f"--reuse: {reuse} ran another scene than this part's: {differ}")
         keep = ("particles", "steps", "wall_time_s", "cg_iterations_mean", "gauges")
