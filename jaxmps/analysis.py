@@ -40,8 +40,11 @@ def wave_case(scene: Scene | Config) -> wavetheory.WaveCase:
 def theory_elevation(scene: Scene | Config, x: float, t: np.ndarray) -> np.ndarray:
     """Target elevation (m) at x: second-order Stokes (order 2) or linear (order 1) for a
     regular wave; the components' linear superposition (order 2: plus their bound waves) for
-    an irregular or focused signal; NaN for a file signal (no theory)."""
+    an irregular or focused signal; the first-order solitary wave (:mod:`jaxmps.solitary`) for
+    a solitary signal; NaN for a file signal (no theory)."""
     cfg = _config(scene)
+    if cfg.wave.solitary is not None:
+        return cfg.wave.solitary.elevation(x, np.asarray(t, float))
     if cfg.wave.components is not None:
         c = cfg.wave.components
         eta = irregular.linear_elevation(c, x, np.asarray(t, float))

@@ -509,11 +509,14 @@ def _execute(args, scene, out: Path, resume: bool, start: int = 0,
 def _print_scores(scene, t, eta) -> None:
     """Per gauge: wave height, R and RMSE against theory over its window, or why not."""
     from jaxmps.analysis import score_gauges, window
-    from jaxmps.wavemaker import SEA_SIGNALS
+    from jaxmps.wavemaker import SEA_SIGNALS, SOLITARY
 
     cfg = scene.compile()
     if cfg.wavemaker.signal in SEA_SIGNALS:
         _print_sea(scene, t, eta)
+        return
+    if cfg.wavemaker.signal == SOLITARY:
+        _print_solitary(cfg, t, eta)
         return
     period = cfg.wave.period
     t_end = float(t[-1])
@@ -531,6 +534,28 @@ def _print_scores(scene, t, eta) -> None:
               f"({100 * s['height_error']:+.1f} %), R = {s['R']:.4f}, "
               f"RMSE = {s['RMSE']:.4f} m vs theory over t = [{s['window'][0]:.1f}, "
               f"{s['window'][1]:.1f}] s")
+
+
+def _print_solitary(cfg, t, eta) -> None:
+    """Per gauge of a solitary wave: the crest's arrival and height against the first-order
+    theory (jaxmps.solitary), and the celerity fitted through the crests."""
+    import numpy as np
+
+    from jaxmps.solitary import crests
+
+    wave = cfg.wave.solitary
+    out = crests(wave, cfg.gauges.x, np.asarray(t), np.asarray(eta))
+    for r in out["gauges"]:
+        if r["t_crest"] is None:
+            print(f"  gauge x = {r['x']:g} m: {r['note']}")
+            continue
+        print(f"  gauge x = {r['x']:g} m: crest {r['height']:.4f} m "
+              f"({100 * r['height_error']:+.1f} % of H = {wave.height:g} m) at t = "
+              f"{r['t_crest']:.3f} s (theory {r['t_theory']:.3f} s)")
+    if out["fit"] is not None:
+        f = out["fit"]
+        print(f"  celerity fitted through {f['gauges']} crests: {f['celerity']:.4f} m/s "
+              f"({100 * f['celerity_error']:+.2f} % against sqrt(g (h + H)) = {wave.c:.4f} m/s)")
 
 
 def _print_sea(scene, t, eta) -> None:

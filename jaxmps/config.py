@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from jaxmps import irregular, wavetheory
+from jaxmps import irregular, solitary, wavetheory
 
 if TYPE_CHECKING:
     from jaxmps.scene import Scene
@@ -162,7 +162,10 @@ class WaveConfig:
     regular wave itself, or an irregular signal's design wave
     (:func:`jaxmps.scene.design_case`). An 'irregular' or 'focused' signal has its
     ``components`` (:class:`~jaxmps.irregular.Components` at the simulated depth) and the
-    per-component paddle ``gains`` (N,); a 'file' signal its ``series`` (t s (M,), X m (M,)).
+    per-component paddle ``gains`` (N,); a 'file' signal its ``series`` (t s (M,), X m (M,));
+    a 'solitary' signal its ``solitary`` wave (:class:`~jaxmps.solitary.Solitary` of
+    wave.height at the simulated depth; ``case`` is then the regular wave whose length is the
+    solitary wave's, :func:`jaxmps.scene.design_case`).
     """
 
     height: float  # m
@@ -180,6 +183,7 @@ class WaveConfig:
     hm0: float = 0.0
     tp: float = 0.0
     gamma: float = 3.3
+    solitary: solitary.Solitary | None = None
 
     def target_spectrum(self):
         """The target S(f) (f Hz -> m^2/Hz) of an irregular or focused signal from a spectrum,
@@ -333,7 +337,7 @@ def compile_scene(scene: Scene) -> Config:
               if v["probes.points"] else None)
     wave = wavemaker = absorber = None
     if t == "flume":
-        from jaxmps.scene import design_case, paddle_components, paddle_series
+        from jaxmps.scene import design_case, paddle_components, paddle_series, solitary_wave
 
         case = design_case(v, geometry.depth)
         comp = paddle_components(v, geometry.depth)
@@ -344,7 +348,8 @@ def compile_scene(scene: Scene) -> Config:
                           components=comp, gains=gains, series=paddle_series(v),
                           gain_nodes=tuple(v["wave.gain_f"]),
                           spectrum=(v["wave.spectrum"] if comp is not None else ""),
-                          hm0=v["wave.hm0"], tp=v["wave.tp"], gamma=v["wave.gamma"])
+                          hm0=v["wave.hm0"], tp=v["wave.tp"], gamma=v["wave.gamma"],
+                          solitary=solitary_wave(v, geometry.depth))
         wavemaker = WavemakerConfig(kind=v["wavemaker.kind"], signal=v["wavemaker.signal"],
                                     absorption=v["wavemaker.absorption"],
                                     absorption_x=v["wavemaker.absorption_x"],

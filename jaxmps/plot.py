@@ -87,6 +87,7 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
     from jaxmps.wavemaker import SEA_SIGNALS
 
     sea = cfg.wavemaker is not None and cfg.wavemaker.signal in SEA_SIGNALS
+    solitary = cfg.wave is not None and cfg.wave.solitary is not None
     panels = [p for p, on in (("gauges", gauges is not None),
                               ("spectrum", gauges is not None and sea),
                               ("probes", probes is not None),
@@ -105,6 +106,7 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
                     # The theory is the steady wave train: drawn once its front has arrived
                     # (a sea: once the ramp's transient has passed, analysis.window).
                     arrive = (window(scene, float(x), float(tg[-1]))[0] if sea else
+                              -np.inf if solitary else
                               cfg.wave.ramp_time + float(x) / cfg.wave.case.cg)
                     ref = np.where(tg >= arrive, theory_elevation(scene, float(x), tg), np.nan)
                     ax.plot(tg, ref, "--", lw=0.8, color=line.get_color())
@@ -114,6 +116,7 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
             if scene.type == "flume":
                 what = ("gauges (dashed: linear theory of the components once the ramp's "
                         "transient has passed)" if sea else
+                        "gauges (dashed: the first-order solitary wave)" if solitary else
                         "gauges (dashed: Stokes theory from t_ramp + x / c_g)")
             ax.set_title(f"{scene.name}: {what}")
             ax.legend(fontsize=7, ncol=4)

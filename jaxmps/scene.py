@@ -39,7 +39,7 @@ from jaxmps.models import (
 )
 from jaxmps.observables import OBSERVABLE
 from jaxmps.stabilise import STABILISER
-from jaxmps.wavemaker import PADDLE_SIGNAL, SEA_SIGNALS
+from jaxmps.wavemaker import PADDLE_SIGNAL, SEA_SIGNALS, SOLITARY
 
 __all__ = [
     "SCHEMA",
@@ -292,15 +292,19 @@ SCHEMA: dict[str, Key] = {
         _k("wavemaker.signal", str, "regular", "-",
            "paddle signal: 'regular' (the wave.height / wave.period regular wave, first or "
            "second order), 'irregular' (components of wave.spectrum), 'focused' (a NewWave "
-           "group of wave.spectrum), 'file' (wave.paddle_file)",
+           "group of wave.spectrum), 'file' (wave.paddle_file), 'solitary' (Goring's 1978 "
+           "piston path for a solitary wave of wave.height on flume.depth, H/h <= 0.6; "
+           "wave.period and wave.order are not used)",
            choices=PADDLE_SIGNAL, types=("flume",)),
         _k("wavemaker.max_stroke", float, 0.0, "m",
            "the paddle's largest stroke (peak to peak; 0: derived, flume.depth); checked for the "
-           "irregular, focused and file signals", 0.0, 100.0,
+           "irregular, focused and file signals, and for the solitary signal when given (its "
+           "stroke is about sqrt(16 H h / 3), above h for H/h > 3/16)", 0.0, 100.0,
            types=("flume",)),
         _k("wavemaker.max_speed", float, 0.0, "m/s",
            "the paddle's largest speed at the still-water level (0: derived, 0.5 sqrt(g "
-           "flume.depth)); checked for the irregular, focused and file signals", 0.0, 100.0,
+           "flume.depth)); checked for the irregular, focused, file and solitary signals", 0.0,
+           100.0,
            types=("flume",)),
         _k("wavemaker.absorption", bool, False, "-",
            "active absorption of returning waves at the paddle (piston; tuned to wave.period)",
@@ -548,7 +552,7 @@ RULES: tuple[str, ...] = (
     "time.duration >= time.dt; gauges.interval >= time.dt; output.frame_interval = 0 or "
     ">= time.dt, a whole multiple of gauges.interval when there are gauges or probes",
     "time.dt <= 0.2 l0 / u_ref (u_ref: sqrt(g l0) still tank, sqrt(2 g dam.height) dam break, "
-    "2 (u_orbital + u_paddle) flume)",
+    "2 (u_orbital + u_paddle) flume, 2 (u_crest + u_paddle) = 4 c H / (h + H) solitary)",
     "artificial viscosity: physics.delta physics.c time.dt / l0 <= 0.4; viscosity: physics.nu "
     "time.dt / l0^2 <= lambda0 / (2 d) at physics.re_lap (forward-Euler bound)",
     "waves: physics.g > 0; wave.height / L < 0.142 tanh(k h) (Miche) and wave.height / "
@@ -557,6 +561,11 @@ RULES: tuple[str, ...] = (
     "solver.skin (derived when 0): max(0.3, 3 u_ref time.dt / l0) with the u_ref of the "
     "time-step rule: a particle at u_ref/2 needs 3 steps to cross skin/2",
     "solver.adjoint_tol (derived when 0): 10 solver.cg_tol, capped at 0.1",
+    "wavemaker.signal = 'solitary': wavemaker.kind = 'piston', wavemaker.absorption = false, "
+    "0 < wave.height / flume.depth <= 0.6, flume.length >= S/2 + arccosh(10)/K (the crest "
+    "leaves the paddle at S/2 and the wave's front, at 1 % of H, fits in the flume; K = sqrt(3 H"
+    " / (4 h^3)), S the stroke); warned: a gauge within arccosh(10)/(2 K) of the end wall (its "
+    "reflection over 1 % of H as the crest passes), a crest after time.duration",
 )
 """Cross-key rules checked at load time (documentation: :func:`keys_markdown`)."""
 
@@ -571,6 +580,8 @@ def velocity_scale(v: Mapping[str, Any]) -> tuple[float, str]:
     if v["type"] == "flume":
         from jaxmps import wavetheory
 
+        if v["wavemaker.signal"] == SOLITARY:  # the crest's and the paddle's largest speed
+            return 4.0 * solitary_wave(v).u_max, "2 (u_crest + u_paddle)"
         if v["wavemaker.signal"] not in SEA_SIGNALS:
             case = wavetheory.describe(v["wave.height"], v["wave.period"], v["flume.depth"],
                                        g=g)
@@ -628,7 +639,9 @@ def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) ->
     if t == "flume" and v["gauges.x"]:
         from jaxmps import wavetheory
 
-        if v["wavemaker.signal"] not in SEA_SIGNALS:
+        if v["wavemaker.signal"] == SOLITARY:
+            reach = solitary_wave(v, max(round(depth / l0), 1) * l0).stroke
+        elif v["wavemaker.signal"] not in SEA_SIGNALS:
             case = wavetheory.describe(v["wave.height"], v["wave.period"],
                                        max(round(depth / l0), 1) * l0, g=v["physics.g"])
             if v["wavemaker.kind"] == "piston":
@@ -718,7 +731,9 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         if out["physics.g"] <= 0.0:
             raise SceneError(f"physics.g: {out['physics.g']!r} m/s^2: a flume needs gravity > 0 "
                              "(waves)")
-        if out["wavemaker.signal"] not in SEA_SIGNALS:
+        if out["wavemaker.signal"] == SOLITARY:
+            case = _resolve_solitary(out)
+        elif out["wavemaker.signal"] not in SEA_SIGNALS:
             case = wavetheory.describe(out["wave.height"], out["wave.period"],
                                        out["flume.depth"], g=out["physics.g"])
             try:
@@ -750,7 +765,8 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         out["solver.adjoint_tol"] = min(10.0 * out["solver.cg_tol"], 0.1)
     warnings: list[str] = []
     if scene_type == "flume":
-        warnings += [f"wave: {msg}" for msg in wavetheory.validity(case)]
+        warnings += (_solitary_warnings(out) if out["wavemaker.signal"] == SOLITARY
+                     else [f"wave: {msg}" for msg in wavetheory.validity(case)])
         h_ref, h_name = ((out["wave.height"], "wave height")
                          if out["wavemaker.signal"] not in ("irregular", "focused")
                          else (out["wave.hm0"], "Hm0"))
@@ -790,14 +806,19 @@ def design_case(v: Mapping[str, Any], depth: float | None = None):
     flume.depth): the regular wave (wave.height, wave.period) for the 'regular' and 'file'
     signals; for an irregular sea H = 1.86 wave.hm0 at wave.tp (the most probable largest of
     1000 waves); for a focused group H = 2 wave.focus_amplitude at wave.tp; for a list of
-    components H = 2 sum a_i at the largest component's period. It sets the derived absorber
-    length (one design wavelength), the time-step rule's orbital velocity and the breaking
-    check."""
+    components H = 2 sum a_i at the largest component's period; for a solitary wave H =
+    wave.height at the period 2 arccosh(10) / (K c) whose wavelength is about the solitary
+    wave's length between its 1 % points. It sets the derived absorber length (one design
+    wavelength), the time-step rule's orbital velocity and the breaking check (not the solitary
+    wave's: :func:`solitary_wave`)."""
     from jaxmps import irregular, wavetheory
 
     depth = v["flume.depth"] if depth is None else depth
     g = v["physics.g"]
     signal = v["wavemaker.signal"]
+    if signal == SOLITARY:
+        sol = solitary_wave(v, depth)
+        return wavetheory.describe(v["wave.height"], 2.0 * sol.half_length / sol.c, depth, g=g)
     if signal not in ("irregular", "focused"):
         return wavetheory.describe(v["wave.height"], v["wave.period"], depth, g=g)
     if v["wave.spectrum"] == "components":
@@ -808,6 +829,80 @@ def design_case(v: Mapping[str, Any], depth: float | None = None):
     if signal == "focused":
         return wavetheory.describe(2.0 * v["wave.focus_amplitude"], v["wave.tp"], depth, g=g)
     return wavetheory.describe(irregular.HMAX_FACTOR * v["wave.hm0"], v["wave.tp"], depth, g=g)
+
+
+def solitary_wave(v: Mapping[str, Any], depth: float | None = None):
+    """The :class:`~jaxmps.solitary.Solitary` wave of a 'solitary' signal (wave.height) at
+    ``depth`` (m; default flume.depth), or None for any other signal."""
+    from jaxmps.solitary import Solitary
+
+    if v["wavemaker.signal"] != SOLITARY:
+        return None
+    depth = v["flume.depth"] if depth is None else depth
+    return Solitary(height=v["wave.height"], depth=depth, g=v["physics.g"])
+
+
+def _resolve_solitary(out: dict[str, Any]):
+    """Check the keys of a 'solitary' signal (see RULES); return its design wave
+    (:func:`design_case`). Every error names its key, the value and the limit."""
+    from jaxmps.solitary import MAX_RELATIVE_HEIGHT
+
+    depth, height, length = out["flume.depth"], out["wave.height"], out["flume.length"]
+    if out["wavemaker.kind"] != "piston":
+        raise SceneError(f"wavemaker.kind: {out['wavemaker.kind']!r} with wavemaker.signal = "
+                         "'solitary'; allowed: 'piston' (Goring's path moves a piston)")
+    if out["wavemaker.absorption"]:
+        raise SceneError("wavemaker.absorption: true is tuned to a regular wave; the 'solitary' "
+                         "signal needs wavemaker.absorption = false")
+    eps = height / depth
+    if not 0.0 < eps <= MAX_RELATIVE_HEIGHT:
+        raise SceneError(f"wave.height: {height!r} m gives H/h = {eps:.4g} on flume.depth = "
+                         f"{depth!r} m; allowed for a solitary wave: 0 < H/h <= "
+                         f"{MAX_RELATIVE_HEIGHT} (wave.height <= "
+                         f"{MAX_RELATIVE_HEIGHT * depth:.4g} m)")
+    sol = solitary_wave(out)
+    need = 0.5 * sol.stroke + sol.half_length
+    if length < need:
+        raise SceneError(f"flume.length: {length!r} m is too short for the solitary wave "
+                         f"(wave.height = {height!r} m, flume.depth = {depth!r} m) to form: "
+                         f"its crest leaves the paddle at S/2 = {0.5 * sol.stroke:.4g} m and "
+                         f"its front (1 % of H) is {sol.half_length:.4g} m ahead of it; "
+                         f"allowed: flume.length >= {need:.4g} m")
+    given = out["wavemaker.max_stroke"]
+    if given > 0.0 and sol.stroke > given:
+        raise SceneError(f"wavemaker.signal: the 'solitary' signal's stroke is "
+                         f"{sol.stroke:.4g} m (about sqrt(16 H h / 3)), beyond "
+                         f"wavemaker.max_stroke = {given!r} m; lower wave.height or raise "
+                         "wavemaker.max_stroke")
+    speed = out["wavemaker.max_speed"] or 0.5 * math.sqrt(out["physics.g"] * depth)
+    if sol.u_max > speed:
+        what = (f"{speed!r} m/s" if out["wavemaker.max_speed"]
+                else f"0 (derived: 0.5 sqrt(g h) = {speed:.4g} m/s)")
+        raise SceneError(f"wavemaker.signal: the 'solitary' signal moves the paddle at "
+                         f"{sol.u_max:.4g} m/s (c H / (h + H)), beyond wavemaker.max_speed = "
+                         f"{what}")
+    return design_case(out)
+
+
+def _solitary_warnings(out: Mapping[str, Any]) -> list[str]:
+    """Legal but doubtful choices of a 'solitary' signal: a gauge whose crest record the end
+    wall's reflection reaches, a gauge the crest reaches after the run."""
+    sol = solitary_wave(out)
+    length, msgs = out["flume.length"], []
+    clear = 0.5 * sol.half_length
+    for x in out["gauges.x"]:
+        if length - x < clear:
+            msgs.append(f"gauges.x: {x!r} m is within arccosh(10) / (2 K) = {clear:.3g} m of "
+                        "the end wall: the reflected front exceeds 1 % of H there as the crest "
+                        "passes")
+    if out["gauges.x"]:
+        x_far = max(out["gauges.x"])
+        t_far = float(sol.crest_time(x_far))
+        if t_far > out["time.duration"]:
+            msgs.append(f"time.duration: {out['time.duration']!r} s ends before the crest "
+                        f"reaches the gauge at x = {x_far!r} m (t = {t_far:.3g} s at c = "
+                        "sqrt(g (h + H)))")
+    return msgs
 
 
 def paddle_components(v: Mapping[str, Any], depth: float | None = None):
@@ -1008,6 +1103,9 @@ def signal_extent(v: Mapping[str, Any]) -> tuple[float, float]:
     from jaxmps import irregular, wavetheory
 
     signal = v["wavemaker.signal"]
+    if signal == SOLITARY:
+        sol = solitary_wave(v)
+        return sol.stroke, sol.u_max
     if signal not in SEA_SIGNALS:
         case = design_case(v)
         if v["wavemaker.kind"] == "piston":

@@ -1,7 +1,8 @@
 """Wavemaker: the paddle's prescribed motion as a traced function of time and stroke gain.
 
-Owns the paddle kinematics (piston first or second order after Madsen 1971, flap first order),
-the raised-cosine ramp and the piston's active absorption; must not touch fluid particles. The
+Owns the paddle kinematics (piston first or second order after Madsen 1971, flap first order;
+Goring's 1978 solitary-wave piston, tabulated from :mod:`jaxmps.solitary`), the raised-cosine
+ramp and the piston's active absorption; must not touch fluid particles. The
 paddle is a dynamic boundary: its wall and dummy particles take the prescribed positions and
 velocities every step.
 
@@ -46,11 +47,17 @@ from jaxmps.config import WaveConfig, WavemakerConfig
 from jaxmps.registry import Registry
 from jaxmps.state import AbsorptionState
 
-__all__ = ["ActiveAbsorption", "PADDLE_SIGNAL", "Paddle", "SEA_SIGNALS", "make_paddle"]
+__all__ = ["ActiveAbsorption", "PADDLE_SIGNAL", "Paddle", "SEA_SIGNALS", "SOLITARY",
+           "make_paddle"]
 
 SEA_SIGNALS = ("irregular", "focused", "file")
 """The built-in signals that are not the regular wave: their keys, checks and analysis are the
-sea's (jaxmps.irregular); any other signal (a user's) is treated as the regular wave's."""
+sea's (jaxmps.irregular); any other signal (a user's) is treated as the regular wave's, except
+:data:`SOLITARY`."""
+
+SOLITARY = "solitary"
+"""The solitary-wave signal (Goring 1978, :mod:`jaxmps.solitary`): its checks and analysis are
+its own, neither the regular wave's nor the sea's."""
 
 PADDLE_SIGNAL = Registry(
     "wavemaker.signal",
@@ -162,9 +169,11 @@ class Paddle:
     comp_amp: np.ndarray | None = field(default=None, compare=False)
     comp_omega: np.ndarray | None = field(default=None, compare=False)
     comp_phase: np.ndarray | None = field(default=None, compare=False)
-    # A file signal: its times (s) and displacements (m), shape (M,).
+    # A file signal: its times (s) and displacements (m), shape (M,); a solitary signal also
+    # its velocities (m/s), tabulated at setup (jaxmps.solitary.Solitary.paddle_table).
     series_t: np.ndarray | None = field(default=None, compare=False)
     series_x: np.ndarray | None = field(default=None, compare=False)
+    series_u: np.ndarray | None = field(default=None, compare=False)
     reach: float = 0.0  # m, the signal's largest excursion at gain 1 (irregular, file)
     # Irregular: the hat-function weights (N, B) of the components' frequencies on the
     # wave.gain_f nodes, so that a stroke gain of shape (B,) is a per-band gain (traced).
@@ -181,7 +190,7 @@ class Paddle:
     def max_travel(self) -> float:
         """Largest excursion (m) at gain 1.5 (room for calibration), plus the active
         absorption's largest correction."""
-        if self.signal_name in SEA_SIGNALS:
+        if self.signal_name in SEA_SIGNALS or self.signal_name == SOLITARY:
             return 1.5 * self.reach
         extra = self.absorption.clip if self.absorption is not None else 0.0
         return wavetheory.max_paddle_travel(self.amp1, self.amp2, extra)
@@ -338,6 +347,18 @@ def file_signal(paddle: Paddle, t: Array, gain: Array) -> tuple[Array, Array]:
     return gain * x, gain * slope
 
 
+@PADDLE_SIGNAL.register(SOLITARY)
+def solitary_signal(paddle: Paddle, t: Array, gain: Array) -> tuple[Array, Array]:
+    """Goring's (1978) solitary-wave piston path (:mod:`jaxmps.solitary`): gain X(t) and gain
+    dX/dt, each linear between the nodes of the table made once at paddle construction (every
+    time step is a node, so they are exact at the step's times); at rest at X = 0 before the
+    motion and at X = gain S after it. Piston only."""
+    ts = jnp.asarray(paddle.series_t, t.dtype)
+    x = jnp.interp(t, ts, jnp.asarray(paddle.series_x, t.dtype))
+    u = jnp.interp(t, ts, jnp.asarray(paddle.series_u, t.dtype))
+    return gain * x, gain * u
+
+
 def absorption_constants(case: wavetheory.WaveCase, x: float, width: float, amp1: float,
                          ramp_time: float, dt: float, reading0: float = 0.0
                          ) -> ActiveAbsorption:
@@ -368,6 +389,8 @@ def make_paddle(wave: WaveConfig, wavemaker: WavemakerConfig, dt: float,
     case = wave.case
     kind = wavemaker.kind
     ramp_time = wave.ramp_time
+    if wavemaker.signal == SOLITARY:
+        return _solitary_paddle(wave, wavemaker, dt)
     if wavemaker.signal in SEA_SIGNALS:
         return _signal_paddle(wave, wavemaker)
     if kind == "piston":
@@ -383,6 +406,20 @@ def make_paddle(wave: WaveConfig, wavemaker: WavemakerConfig, dt: float,
     return Paddle(kind=kind, omega=float(case.omega), amp1=float(amp1), amp2=float(amp2),
                   ramp_time=ramp_time, depth=float(case.depth), absorption=absorption,
                   signal_name=wavemaker.signal)
+
+
+def _solitary_paddle(wave: WaveConfig, wavemaker: WavemakerConfig, dt: float) -> Paddle:
+    """The piston of a 'solitary' signal: Goring's path of ``wave.solitary`` (the wave at the
+    simulated depth) tabulated once at the step's times (no active absorption)."""
+    if wavemaker.kind != "piston" or wavemaker.absorption or wave.solitary is None:
+        raise ValueError(f"wavemaker.signal: 'solitary' needs wavemaker.kind = 'piston' without "
+                         f"active absorption and a solitary wave (got {wavemaker.kind!r}, "
+                         f"absorption {wavemaker.absorption}, wave {wave.solitary})")
+    sol = wave.solitary
+    t, x, u = sol.paddle_table(dt)
+    return Paddle(kind="piston", omega=float(wave.case.omega), amp1=0.0, amp2=0.0,
+                  ramp_time=0.0, depth=float(sol.depth), signal_name=SOLITARY,
+                  series_t=t, series_x=x, series_u=u, reach=float(sol.stroke))
 
 
 def _signal_paddle(wave: WaveConfig, wavemaker: WavemakerConfig) -> Paddle:
