@@ -29,6 +29,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "AbsorberConfig",
+    "BodyConfig",
     "Config",
     "GaugesConfig",
     "GeometryConfig",
@@ -138,9 +139,21 @@ class TimeConfig:
 
 
 @dataclass(frozen=True)
+class BodyConfig:
+    """A fixed body (``[[bodies]]``): its ``name`` and polygon ``points`` ((x, z) m, as given;
+    the outline closes from the last point to the first, either orientation). Its moment is
+    taken about the first point."""
+
+    name: str
+    points: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
 class GeometryConfig:
     """The domain. ``length`` is the inner length as simulated (whole spacings), ``depth`` the
-    simulated still-water depth (whole rows; for a dam break the column height)."""
+    simulated still-water depth (whole rows; for a dam break the column height). ``bed``: the
+    flume's bed profile ((x, z_b) m, x increasing from 0 at the paddle, z_b(0) = 0; empty: the
+    flat bed z = 0); ``bodies``: the fixed bodies (empty: none)."""
 
     type: str  # 'tank', 'dam_break' or 'flume'
     l0: float  # m
@@ -154,6 +167,8 @@ class GeometryConfig:
     dam_width: float | None = None  # m
     jitter: float = 0.0  # m, half-width of the fluid's uniform initial offsets
     seed: int = 0  # seed of the offsets
+    bed: tuple[tuple[float, float], ...] = ()  # m, flume.bed
+    bodies: tuple[BodyConfig, ...] = ()  # [[bodies]]
 
 
 @dataclass(frozen=True)
@@ -329,7 +344,11 @@ def compile_scene(scene: Scene) -> Config:
         length=int(round(length / l0)) * l0, wall_height=wall_height,
         depth=round(depth / l0) * l0, nominal_length=length, nominal_depth=depth,
         dam_width=v["dam.width"] if t == "dam_break" else None,
-        jitter=v["particles.jitter"] * l0, seed=v["particles.seed"])
+        jitter=v["particles.jitter"] * l0, seed=v["particles.seed"],
+        bed=(tuple((float(x), float(z)) for x, z in v["flume.bed"]) if t == "flume" else ()),
+        bodies=tuple(BodyConfig(name=b["name"], points=tuple((float(x), float(z))
+                                                             for x, z in b["points"]))
+                     for b in v["bodies"]))
     gauges = (GaugesConfig(x=tuple(v["gauges.x"]), interval=v["gauges.interval"],
                            width=v["gauges.width"] * l0) if v["gauges.x"] else None)
     probes = (ProbesConfig(points=tuple((float(p[0]), float(p[1]))

@@ -205,7 +205,9 @@ SCHEMA: dict[str, Key] = {
            0.0, 1e5),
         _k("output.observables", list, [], "-",
            "observables recorded at every sample into /observables/NAME ('energy': fluid "
-           "kinetic and potential energy, J/m)", choices=OBSERVABLE, item_type=str),
+           "kinetic and potential energy, J/m; 'body_loads': [F_x, F_z, M] on each of bodies, "
+           "N/m and N m/m; 'wall_loads': the same on the bed, the left wall or paddle and the "
+           "end wall)", choices=OBSERVABLE, item_type=str),
         # tank geometry
         _k("tank.length", float, 1.0, "m", "inner length of the tank", 0.0, 100.0, lo_open=True,
            types=TANKS),
@@ -224,6 +226,12 @@ SCHEMA: dict[str, Key] = {
            types=("flume",)),
         _k("flume.height", float, 1.0, "m", "height of the walls and paddle", 0.0, 100.0,
            lo_open=True, types=("flume",)),
+        _k("flume.bed", list, [], "m",
+           "bed profile [[x, z_b], ...]: piecewise linear, x strictly increasing from 0 (the "
+           "paddle's mean face) to at most flume.length (level from the last point to the end "
+           "wall), z_b from 0 (the deep bed, also over the paddle's travel) up to below "
+           "flume.height; segments at least particles.spacing long; plane beaches, bars, steps "
+           "(empty: the flat bed z = 0)", item_type=list, types=("flume",)),
         _k("wave.height", float, 0.15, "m", "target wave height H", 0.0, 100.0, lo_open=True,
            types=("flume",)),
         _k("wave.period", float, 2.0, "s", "wave period T", 0.0, 1000.0, lo_open=True,
@@ -326,6 +334,13 @@ SCHEMA: dict[str, Key] = {
         _k("gauges.width", float, 3.0, "l0", "half-width of the gauges' smooth kernel", 0.5,
            10.0),
         _k("probes.points", list, [], "m", "pressure probes [[x, z], ...]", item_type=list),
+        # fixed bodies
+        _k("bodies", list, [], "m",
+           "fixed bodies, TOML [[bodies]] tables {name = \"...\", points = [[x, z], ...]}: "
+           "simple polygons (at least 3 points, edges at least particles.spacing long, closed "
+           "from the last point to the first) of wall and dummy particles inside the tank, off "
+           "the paddle's travel, the bed and each other; loads in the 'body_loads' observable "
+           "(moment about each body's first point)", item_type=dict),
     ]
 }
 
@@ -369,7 +384,9 @@ def _coerce(key: Key, value: Any) -> Any:
             if len(set(value)) != len(value):
                 raise SceneError(f"{name}: {value!r} names an observable twice")
             return list(value)
-        if key.name == "probes.points":
+        if key.item_type is dict:
+            return _coerce_bodies(name, value)
+        if key.name in ("probes.points", "flume.bed"):
             out = []
             for p in value:
                 if (not isinstance(p, list) or len(p) != 2
@@ -395,6 +412,38 @@ def _coerce(key: Key, value: Any) -> Any:
             raise SceneError(f"{name}: {value!r} is outside the allowed range {left}{lo}, {hi}] "
                              f"{key.unit}")
     return value
+
+
+def _coerce_bodies(name: str, value: list) -> list[dict[str, Any]]:
+    """The ``bodies`` tables as [{"name": str, "points": [[x, z], ...]}] (floats), or a
+    SceneError naming the body and what is wrong."""
+    out, names = [], set()
+    for i, b in enumerate(value):
+        if not isinstance(b, Mapping):
+            raise SceneError(f"{name}: {b!r} is not a table {{name = \"...\", points = "
+                             "[[x, z], ...]}")
+        extra = sorted(set(b) - {"name", "points"})
+        if extra:
+            raise SceneError(f"{name}[{i}]: unknown key {extra[0]!r}; a body has 'name' and "
+                             "'points'")
+        label = b.get("name")
+        if not isinstance(label, str) or not label.strip():
+            raise SceneError(f"{name}[{i}].name: {label!r}; allowed: a non-empty string")
+        if label in names:
+            raise SceneError(f"{name}[{i}].name: {label!r} names two bodies")
+        names.add(label)
+        pts = b.get("points")
+        if not isinstance(pts, list) or len(pts) < 3:
+            raise SceneError(f"{name}[{i}].points ({label!r}): {pts!r}; allowed: a list of at "
+                             "least 3 points [x, z] (m)")
+        for p in pts:
+            if (not isinstance(p, list) or len(p) != 2
+                    or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                               and math.isfinite(v) for v in p)):
+                raise SceneError(f"{name}[{i}].points ({label!r}): {p!r} is not a point [x, z] "
+                                 "in metres")
+        out.append({"name": label, "points": [[float(p[0]), float(p[1])] for p in pts]})
+    return out
 
 
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.split(".")[0] for k in SCHEMA if "." in k))
@@ -561,6 +610,13 @@ RULES: tuple[str, ...] = (
     "solver.skin (derived when 0): max(0.3, 3 u_ref time.dt / l0) with the u_ref of the "
     "time-step rule: a particle at u_ref/2 needs 3 steps to cross skin/2",
     "solver.adjoint_tol (derived when 0): 10 solver.cg_tol, capped at 0.1",
+    "flume.bed: at least 2 points, x strictly increasing from 0 to at most flume.length, z_b = 0 "
+    "at the paddle and over its travel (its face's largest excursion + 2 particles.spacing; a "
+    "flap's scaled to flume.height), below flume.height and the still water above the bed at "
+    "the paddle (flume.depth > z_b(0)), segments >= particles.spacing",
+    "bodies: simple polygons (edges >= particles.spacing), inside the tank [0, length] x [0, "
+    "height], beyond the paddle's travel + 2 particles.spacing, not below the bed (touching it "
+    "is allowed) and not overlapping each other (touching is allowed)",
     "wavemaker.signal = 'solitary': wavemaker.kind = 'piston', wavemaker.absorption = false, "
     "0 < wave.height / flume.depth <= 0.6, flume.length >= S/2 + arccosh(10)/K (the crest "
     "leaves the paddle at S/2 and the wave's front, at 1 % of H, fits in the flume; K = sqrt(3 H"
@@ -752,6 +808,8 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         if out["wavemaker.absorption"]:
             _check_absorption(out, case, derived)
     _check_geometry(out, frozenset(derived))
+    _check_bed(out)
+    _check_bodies(out)
     if out["solver.skin"] == 0.0:
         # The list is rebuilt when a particle may have moved skin/2 (neighbors.py: the check
         # adds 2 dt max|u|): with a skin of 0.3 l0 at large time steps that is nearly every
@@ -799,6 +857,140 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             warnings.append(f"{key}: {out[key]!r} m is not a whole number of spacings; the "
                             f"simulated value is {round(rows) * out['particles.spacing']:.6g} m")
     return Scene(out, tuple(warnings))
+
+
+def paddle_reach(v: Mapping[str, Any]) -> float:
+    """How far (m) the paddle's face moves beyond its mean face at stroke gain 1: at the
+    still-water level for a piston (and the rule of ``gauges.x``); a flap's, hinged at the bed,
+    scaled to the top of the paddle (flume.height / flume.depth). 0 outside a flume."""
+    from jaxmps import wavetheory
+
+    if v["type"] != "flume":
+        return 0.0
+    depth = max(round(v["flume.depth"] / v["particles.spacing"]), 1) * v["particles.spacing"]
+    if v["wavemaker.signal"] == SOLITARY:
+        return float(solitary_wave(v, depth).stroke)
+    if v["wavemaker.signal"] in SEA_SIGNALS:
+        reach = signal_extent(v)[0]
+    else:
+        case = wavetheory.describe(v["wave.height"], v["wave.period"], depth, g=v["physics.g"])
+        if v["wavemaker.kind"] == "piston":
+            return float(0.5 * case.stroke_piston
+                         + (abs(case.madsen_x2) if v["wave.order"] == 2 else 0.0))
+        reach = 0.5 * wavetheory.flap_stroke(case)
+    if v["wavemaker.kind"] == "flap":
+        reach *= v["flume.height"] / v["flume.depth"]
+    return float(reach)
+
+
+def _check_bed(v: Mapping[str, Any]) -> None:
+    """flume.bed against the rules (see RULES): a function of x inside the flume, level at the
+    paddle and over its travel, under the still water there."""
+    if v["type"] != "flume" or not v["flume.bed"]:
+        return
+    bed = v["flume.bed"]
+    l0, length, height = v["particles.spacing"], v["flume.length"], v["flume.height"]
+    depth = v["flume.depth"]
+    if len(bed) < 2:
+        raise SceneError(f"flume.bed: {bed!r} has {len(bed)} point; allowed: at least 2 points "
+                         "[x, z_b] from x = 0 (or an empty list: the flat bed)")
+    x0, z0 = bed[0]
+    if abs(x0) > 1e-9:
+        raise SceneError(f"flume.bed: the profile starts at x = {x0!r} m; allowed: its first "
+                         "point at x = 0 (the paddle's mean face)")
+    if z0 >= depth:
+        raise SceneError(f"flume.bed: the bed at the paddle, z_b = {z0!r} m, is at or above the "
+                         f"still-water level flume.depth = {depth!r} m; allowed: z_b(0) = 0 "
+                         "(the deep bed)")
+    for (xa, za), (xb, zb) in zip(bed, bed[1:], strict=False):
+        if xb <= xa:
+            raise SceneError(f"flume.bed: x = {xb!r} m follows x = {xa!r} m; allowed: x "
+                             "strictly increasing (the bed is a function of x)")
+        if math.hypot(xb - xa, zb - za) < l0 * (1.0 - 1e-9):
+            raise SceneError(f"flume.bed: the segment from {[xa, za]!r} to {[xb, zb]!r} is "
+                             f"{math.hypot(xb - xa, zb - za):.4g} m long; allowed: at least "
+                             f"particles.spacing = {l0!r} m")
+    for x, z in bed:
+        if x > length + 1e-9:
+            raise SceneError(f"flume.bed: the point {[x, z]!r} lies beyond the end wall; "
+                             f"allowed: 0 <= x <= flume.length = {length!r} m")
+        if z < 0.0:
+            raise SceneError(f"flume.bed: the point {[x, z]!r} lies below the deep bed; "
+                             "allowed: z_b >= 0 (z = 0 at the deep bed)")
+        if z >= height:
+            raise SceneError(f"flume.bed: the point {[x, z]!r} is at or above the flume's top; "
+                             f"allowed: z_b < flume.height = {height!r} m")
+    if z0 != 0.0:
+        raise SceneError(f"flume.bed: the bed at the paddle is z_b = {z0!r} m; allowed: z_b(0) "
+                         "= 0 (z = 0 at the deep bed, on which the paddle slides)")
+    x_flat = paddle_reach(v) + 2.0 * l0
+    xs = np.array([p[0] for p in bed])
+    zs = np.array([p[1] for p in bed])
+    probe = np.concatenate([xs[xs < x_flat], [x_flat]])
+    zb = np.interp(probe, xs, zs)
+    if np.any(zb != 0.0):
+        i = int(np.argmax(zb != 0.0))
+        raise SceneError(f"flume.bed: the bed is at z_b = {zb[i]:.4g} m at x = {probe[i]:.4g} "
+                         f"m, within the paddle's travel (its face reaches "
+                         f"{paddle_reach(v):.4g} m) plus 2 particles.spacing; allowed: z_b = 0 "
+                         f"for x <= {x_flat:.4g} m")
+
+
+def _check_bodies(v: Mapping[str, Any]) -> None:
+    """bodies against the rules (see RULES): simple polygons inside the tank, off the
+    paddle's travel, the bed and each other. Each error names the body, the value and the
+    limit."""
+    from jaxmps import bodies as bm
+
+    if not v["bodies"]:
+        if "body_loads" in v["output.observables"]:
+            raise SceneError("output.observables: 'body_loads' with no bodies; allowed: it "
+                             "needs at least one [[bodies]] table")
+        return
+    l0 = v["particles.spacing"]
+    flume = v["type"] == "flume"
+    length = v["flume.length"] if flume else v["tank.length"]
+    height = v["flume.height"] if flume else v["tank.height"]
+    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    polys = []
+    for i, b in enumerate(v["bodies"]):
+        what = f"bodies[{i}] ({b['name']!r})"
+        p = np.asarray(b["points"], float)
+        if len(p) > 3 and np.array_equal(p[0], p[-1]):
+            p = p[:-1]  # a closing repeat of the first point
+        problem = bm.simple_polygon_problem(p, l0)
+        if problem is not None:
+            raise SceneError(f"{what}.points: {b['points']!r}: {problem}; allowed: a simple "
+                             "polygon, closed from the last point to the first")
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        if lo[0] < -1e-9 or hi[0] > length + 1e-9 or lo[1] < -1e-9 or hi[1] > height + 1e-9:
+            raise SceneError(f"{what}.points: the body spans x in [{lo[0]:.4g}, {hi[0]:.4g}], "
+                             f"z in [{lo[1]:.4g}, {hi[1]:.4g}] m; allowed: inside the tank "
+                             f"[0, {length!r}] x [0, {height!r}] m")
+        if flume:
+            x_min = paddle_reach(v) + 2.0 * l0
+            if lo[0] < x_min:
+                raise SceneError(f"{what}.points: the body reaches x = {lo[0]:.4g} m, within the "
+                                 f"paddle's travel (its face reaches {paddle_reach(v):.4g} m) "
+                                 f"plus 2 particles.spacing; allowed: x >= {x_min:.4g} m")
+        if bed is not None:
+            zb = bm.bed_height(bed, p[:, 0])
+            below = p[:, 1] < zb - 1e-9
+            inner = bm.interior_probes(p)
+            cross = any(bm.crossing(p[j], p[(j + 1) % len(p)], bed[k], bed[k + 1])
+                        for j in range(len(p)) for k in range(len(bed) - 1))
+            if (below.any() or cross
+                    or np.any(inner[:, 1] < bm.bed_height(bed, inner[:, 0]))):
+                j = int(np.argmax(below)) if below.any() else None
+                where = (f"its point {p[j].tolist()} is below the bed z_b = {zb[j]:.4g} m"
+                         if j is not None else "its outline crosses the bed profile")
+                raise SceneError(f"{what}.points: the body overlaps the bed: {where}; allowed: "
+                                 "on or above flume.bed")
+        for k, (name_k, q) in enumerate(polys):
+            if bm.polygons_overlap(p, q):
+                raise SceneError(f"{what}.points: the body overlaps bodies[{k}] ({name_k!r}); "
+                                 "allowed: bodies apart or touching")
+        polys.append((b["name"], p))
 
 
 def design_case(v: Mapping[str, Any], depth: float | None = None):
@@ -1231,6 +1423,8 @@ def _toml_value(v: Any) -> str:
         return repr(v)
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
     return str(v)
 
 
@@ -1268,6 +1462,8 @@ def _allowed(key: Key) -> str:
         if key.item_type is str:
             names = ", ".join(f"`{_toml_value(c)}`" for c in key.choices or ())
             return f"list of names: {names}"
+        if key.item_type is dict:
+            return "list of tables {name, points}"
         return "list of [x, z] points" if key.item_type is list else "list of numbers"
     if key.lo is None and key.hi is None:
         return "any"

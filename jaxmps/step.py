@@ -547,7 +547,8 @@ def make_model(scene: Scene) -> Model:
     plan = make_plan(ph.cutoff, cfg.solver.skin, bounds, centre,
                      cfg.solver.capacity_multiplier)
     particles = Particles(position=particles.position, kind=particles.kind, l0=l0,
-                          length=particles.length, bounds=bounds)
+                          length=particles.length, bounds=bounds, panels=particles.panels,
+                          wall_panels=particles.wall_panels)
     if paddle is not None and paddle.absorption is not None:
         # The absorption gauge's reading at rest, computed as the step computes it, from the
         # particles the paddle's travel decided; the paddle is made again with it.
