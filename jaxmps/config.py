@@ -87,6 +87,8 @@ class PhysicsConfig:
     shift_coefficient: float = 2.0  # A of D = A l0 |u| dt
     shift_max: float = 0.0  # m, cap on a shift
     ds_distance: float = 0.0  # m, DS pair distance d_s
+    # theta: alpha P / dt^2 acts on P - theta P^k (0: the seed's compressible form)
+    compressibility_memory: float = 0.0
 
     @property
     def re_source(self) -> float:
@@ -326,7 +328,8 @@ def compile_scene(scene: Scene) -> Config:
         collision_distance=v["physics.collision_distance"] * l0,
         restitution=v["physics.restitution"],
         stabiliser=v["physics.stabiliser"], shift_coefficient=v["physics.shift_coefficient"],
-        shift_max=v["physics.shift_max"] * l0, ds_distance=v["physics.ds_distance"] * l0)
+        shift_max=v["physics.shift_max"] * l0, ds_distance=v["physics.ds_distance"] * l0,
+        compressibility_memory=v["physics.compressibility_memory"])
     solver = SolverConfig(
         dtype=v["solver.dtype"], cg_tol=v["solver.cg_tol"], cg_maxiter=v["solver.cg_maxiter"],
         adjoint_tol=v["solver.adjoint_tol"], adjoint_symmetric=v["solver.adjoint_symmetric"],

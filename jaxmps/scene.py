@@ -138,6 +138,11 @@ SCHEMA: dict[str, Key] = {
            "terms), 'hs_gamma' (HS plus the Gamma term), 'hs_raw'/'ecs_raw' (without the lattice "
            "factor)",
            choices=PPE_SOURCE),
+        _k("physics.compressibility_memory", float, 0.0, "-",
+           "theta: the PPE's weak-compressibility term alpha P / dt^2 acts on P - theta P^k "
+           "(0: the seed's compressible form, whose still water must compress by (n - n0)/n0 = "
+           "P / (rho c^2 Gamma dt^2) at rest; 1: on the change only, Chorin-like, n = n0 at rest)",
+           0.0, 1.0),
         _k("physics.laplacian", str, "standard", "-",
            "Laplacian model of the PPE and the viscosity: 'standard' (Koshizuka's, "
            "w = re/r - 1) or 'hl' (Khayyer-Gotoh 2010, 3 re/r^3, lattice-normalised)",

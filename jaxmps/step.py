@@ -325,6 +325,7 @@ class Model:
         b_coef = ph.B * scale
         gamma_coef = ph.Gamma * scale * scale
         alpha_dt2 = 1.0 / (rho * c * c * dt * dt)
+        memory = ph.compressibility_memory
         has_p = jnp.asarray(self.pressure_np)
         src_lap = ph.source_radius == "re_lap"
         re_src, re_lap = self.re_source, self.re_lap
@@ -344,7 +345,11 @@ class Model:
                 n_star=n_star, n_k=n_k, n_prev=state.n_prev, n0=n0_src, dt=dt, b_coef=b_coef,
                 gamma_coef=gamma_coef, rho=rho, re=re_src, re_l0=re_src_l0, idx=pairs.idx,
                 u_star=u_star, geom_star=geom_s, u_k=state.velocity, geom_k=pairs.geom)
-            rhs = jnp.where(has_p & ~surface, source(ctx), 0.0)
+            rhs = source(ctx)
+            if memory > 0.0:
+                # The compressibility term alpha P / dt^2 then acts on P - memory P^k only.
+                rhs = rhs + (memory * alpha_dt2) * state.pressure
+            rhs = jnp.where(has_p & ~surface, rhs, 0.0)
             w_lap = lap_w(geom_s, re_lap, l0)
             active, extra_diag = surface_bc(pairs.idx, geom_s, w_lap, surface, has_p, l0)
             op = make_operator(pairs.idx, w_lap, pairs.has_p_j, active,
