@@ -43,6 +43,7 @@ __all__ = [
     "interior_probes",
     "outline_particles",
     "point_in_polygon",
+    "polygon",
     "polygon_area",
     "polygons_overlap",
     "segment_distance",
@@ -83,6 +84,13 @@ class Panels:
 
 
 # -- plane geometry -------------------------------------------------------------------------------
+def polygon(points) -> np.ndarray:
+    """A body's points [[x, z], ...] as its polygon (P, 2) m, a closing repeat of the first
+    point (exactly equal, after at least 3 others) dropped: the outline closes by itself."""
+    p = np.asarray(points, float)
+    return p[:-1] if len(p) > 3 and np.array_equal(p[0], p[-1]) else p
+
+
 def polygon_area(points: np.ndarray) -> float:
     """Signed area (m^2) of the closed polygon ``points`` (P, 2): > 0 counter-clockwise."""
     x, z = points[:, 0], points[:, 1]

@@ -214,9 +214,7 @@ def build(geometry: GeometryConfig, paddle_travel: float = 0.0) -> Particles:
 def _ccw(points) -> np.ndarray:
     """A body's polygon (P, 2) m counter-clockwise, a closing repeat of the first point
     dropped."""
-    p = np.asarray(points, float)
-    if len(p) > 3 and np.allclose(p[0], p[-1]):
-        p = p[:-1]
+    p = bodies_mod.polygon(points)
     return p if bodies_mod.polygon_area(p) > 0 else p[::-1].copy()
 
 
@@ -245,10 +243,8 @@ initial n < 0.97 n0 (74 and 254 against 73 and 227), 0.25 brings fluid within 0.
 def _clear_of(q: np.ndarray, outline: np.ndarray, closed: bool, l0: float) -> np.ndarray:
     """Which points of ``q`` (N, 2) are at least FLUID_CLEARANCE l0 from the outline (V, 2)
     m."""
-    a = outline
+    a = outline if closed else outline[:-1]
     b = np.roll(outline, -1, axis=0) if closed else outline[1:]
-    if not closed:
-        a = outline[:-1]
     return bodies_mod.segment_distance(q, a, b).min(axis=1) >= FLUID_CLEARANCE * l0 * (1 - 1e-6)
 
 

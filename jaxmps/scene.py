@@ -698,20 +698,7 @@ def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) ->
         if not 0.0 < x < length:
             raise SceneError(f"gauges.x: {x!r} m is outside the water (0, {length!r}) m")
     if t == "flume" and v["gauges.x"]:
-        from jaxmps import wavetheory
-
-        if v["wavemaker.signal"] == SOLITARY:
-            reach = solitary_wave(v, max(round(depth / l0), 1) * l0).stroke
-        elif v["wavemaker.signal"] not in SEA_SIGNALS:
-            case = wavetheory.describe(v["wave.height"], v["wave.period"],
-                                       max(round(depth / l0), 1) * l0, g=v["physics.g"])
-            if v["wavemaker.kind"] == "piston":
-                reach = 0.5 * case.stroke_piston + (abs(case.madsen_x2) if v["wave.order"] == 2
-                                                    else 0.0)
-            else:
-                reach = 0.5 * wavetheory.flap_stroke(case)
-        else:
-            reach = signal_extent(v)[0]
+        reach = paddle_reach(v, at_top=False)
         for x in v["gauges.x"]:
             if x <= reach:
                 raise SceneError(f"gauges.x: {x!r} m is within the paddle's stroke (its face "
@@ -864,10 +851,12 @@ def resolve(values: Mapping[str, Any]) -> Scene:
     return Scene(out, tuple(warnings))
 
 
-def paddle_reach(v: Mapping[str, Any]) -> float:
+def paddle_reach(v: Mapping[str, Any], at_top: bool = True) -> float:
     """How far (m) the paddle's face moves beyond its mean face at stroke gain 1: at the
-    still-water level for a piston (and the rule of ``gauges.x``); a flap's, hinged at the bed,
-    scaled to the top of the paddle (flume.height / flume.depth). 0 outside a flume."""
+    still-water level for a piston; a flap's, hinged at the bed, at the still-water level with
+    ``at_top=False`` (the rule of ``gauges.x``), else scaled to the top of the paddle
+    (flume.height / flume.depth: the rules of ``flume.bed`` and ``bodies``). 0 outside a
+    flume."""
     from jaxmps import wavetheory
 
     if v["type"] != "flume":
@@ -883,7 +872,7 @@ def paddle_reach(v: Mapping[str, Any]) -> float:
             return float(0.5 * case.stroke_piston
                          + (abs(case.madsen_x2) if v["wave.order"] == 2 else 0.0))
         reach = 0.5 * wavetheory.flap_stroke(case)
-    if v["wavemaker.kind"] == "flap":
+    if v["wavemaker.kind"] == "flap" and at_top:
         reach *= v["flume.height"] / v["flume.depth"]
     return float(reach)
 
@@ -928,7 +917,8 @@ def _check_bed(v: Mapping[str, Any]) -> None:
     if z0 != 0.0:
         raise SceneError(f"flume.bed: the bed at the paddle is z_b = {z0!r} m; allowed: z_b(0) "
                          "= 0 (z = 0 at the deep bed, on which the paddle slides)")
-    x_flat = paddle_reach(v) + 2.0 * l0
+    reach = paddle_reach(v)
+    x_flat = reach + 2.0 * l0
     xs = np.array([p[0] for p in bed])
     zs = np.array([p[1] for p in bed])
     probe = np.concatenate([xs[xs < x_flat], [x_flat]])
@@ -937,7 +927,7 @@ def _check_bed(v: Mapping[str, Any]) -> None:
         i = int(np.argmax(zb != 0.0))
         raise SceneError(f"flume.bed: the bed is at z_b = {zb[i]:.4g} m at x = {probe[i]:.4g} "
                          f"m, within the paddle's travel (its face reaches "
-                         f"{paddle_reach(v):.4g} m) plus 2 particles.spacing; allowed: z_b = 0 "
+                         f"{reach:.4g} m) plus 2 particles.spacing; allowed: z_b = 0 "
                          f"for x <= {x_flat:.4g} m")
 
 
@@ -957,12 +947,11 @@ def _check_bodies(v: Mapping[str, Any]) -> None:
     length = v["flume.length"] if flume else v["tank.length"]
     height = v["flume.height"] if flume else v["tank.height"]
     bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    reach = paddle_reach(v) if flume else 0.0
     polys = []
     for i, b in enumerate(v["bodies"]):
         what = f"bodies[{i}] ({b['name']!r})"
-        p = np.asarray(b["points"], float)
-        if len(p) > 3 and np.array_equal(p[0], p[-1]):
-            p = p[:-1]  # a closing repeat of the first point
+        p = bm.polygon(b["points"])
         problem = bm.simple_polygon_problem(p, l0)
         if problem is not None:
             raise SceneError(f"{what}.points: {b['points']!r}: {problem}; allowed: a simple "
@@ -973,10 +962,10 @@ def _check_bodies(v: Mapping[str, Any]) -> None:
                              f"z in [{lo[1]:.4g}, {hi[1]:.4g}] m; allowed: inside the tank "
                              f"[0, {length!r}] x [0, {height!r}] m")
         if flume:
-            x_min = paddle_reach(v) + 2.0 * l0
+            x_min = reach + 2.0 * l0
             if lo[0] < x_min:
                 raise SceneError(f"{what}.points: the body reaches x = {lo[0]:.4g} m, within the "
-                                 f"paddle's travel (its face reaches {paddle_reach(v):.4g} m) "
+                                 f"paddle's travel (its face reaches {reach:.4g} m) "
                                  f"plus 2 particles.spacing; allowed: x >= {x_min:.4g} m")
         if bed is not None:
             zb = bm.bed_height(bed, p[:, 0])
