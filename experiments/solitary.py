@@ -9,13 +9,17 @@ ends arccosh(10) / (2 K) + h / 2 beyond the last gauge (the end wall's reflected
 crest passes the last gauge.
 
 Figures (per H/h, one JSON each): the celerity of the least-squares line x = c t + b through the
-crest arrivals (a parabola through the 7 samples around each gauge's maximum) at the gauges
-2-10 h from x_c0 (the wave has formed by 2 h), against c = sqrt(g (h + H)) (the first-order
-celerity Goring's paddle uses; target: within 2 %) and the third-order celerity; the crest
-elevation at each gauge against H (target: within 5 % after 10 h); particles per wave height,
-particles, steps and the solver's wall time. A PNG of the gauge records against the theory's
-wave beside each JSON. Targets are those of issue #22 at H/h = 0.1; the 0.3 run is scored
-against the same figures.
+pulse arrivals at the gauges 2-10 h from x_c0 (the wave has formed by 2 h), against
+c = sqrt(g (h + H)) (the first-order celerity Goring's paddle uses; target: within 2 %) and the
+third-order celerity. The arrival is the centre of the sech^2 fitted to the top half of each
+record (jaxmps.solitary.pulse); the line through the crests (a parabola through the 7 samples
+around each gauge's maximum) is reported beside it: on a flat, noisy crest the maximum jumps by
+up to a tenth of a second (tests/test_solitary.py measures both on synthetic noisy records).
+The crest elevation at each gauge against H (target: within 5 % after 10 h), with the fitted
+pulse amplitude beside it; particles per wave height, particles, steps and the solver's wall
+time; the gauge records themselves (``records``), so the run can be scored again. A PNG of the
+gauge records against the theory's wave beside each JSON. Targets are those of issue #22 at
+H/h = 0.1; the 0.3 run is scored against the same figures.
 
     python experiments/solitary.py --eps 0.1 [--rows 40] [--depth 0.3] [--set key=value ...]
     python experiments/solitary.py --eps 0.3
@@ -84,7 +88,7 @@ def run_case(scene) -> tuple[dict, np.ndarray, np.ndarray]:
     for r in rows:
         r["travel_h"] = (r["x"] - x_c0) / h
     last = rows[-1]
-    fit = out["fit"]
+    fit = out["fit_pulse"]
     heights = [r["height"] for r in rows if r["height"] is not None
                and r["x"] >= x_c0 + FIT_FROM_H * h - 1e-9]
     c_measured_height = (math.sqrt(wave.g * (h + float(np.mean(heights)))) if heights
@@ -98,7 +102,9 @@ def run_case(scene) -> tuple[dict, np.ndarray, np.ndarray]:
                    "stroke_closed_form": wave.stroke_infinite,
                    "paddle_duration": wave.duration, "crest_leaves_paddle_t": wave.crest_at_paddle,
                    "half_length": wave.half_length},
-        "gauges": rows, "fit": fit,
+        "gauges": rows, "fit": fit, "fit_crest": out["fit"],
+        "celerity_estimator": "pulse: the centre of the sech^2 fitted to each record's top half "
+                              "(jaxmps.solitary.pulse); fit_crest: the crests' sample maxima",
         "celerity_for_the_mean_measured_height": c_measured_height,
         "amplitude_after_10h": last["height"],
         "amplitude_error_after_10h": last.get("height_error"),
@@ -111,6 +117,8 @@ def run_case(scene) -> tuple[dict, np.ndarray, np.ndarray]:
         "duration": cfg.time.duration, "flume_length": cfg.geometry.length,
         "wall_time_s": res.wall_time_s,
         "cg_iterations_mean": float(np.mean(res.diagnostics["cg_iterations"])),
+        "records": {"t": np.asarray(res.gauge_t).round(5).tolist(),
+                    "eta": np.asarray(res.gauge_eta).round(6).T.tolist()},
     }
     return figures, res.gauge_t, res.gauge_eta
 
@@ -133,7 +141,8 @@ def figure(scene, figures: dict, t: np.ndarray, eta: np.ndarray):
     ax.set_ylabel("eta / H")
     fit = figures["fit"]
     ax.set_title(f"solitary wave H/h = {wave.eps:g}, {figures['particles_per_wave_height']:.1f} "
-                 f"particles per H: celerity {100 * fit['celerity_error']:+.2f} %, crest after "
+                 f"particles per H: celerity (pulses) {100 * fit['celerity_error']:+.2f} %, "
+                 f"(crests) {100 * figures['fit_crest']['celerity_error']:+.2f} %, crest after "
                  f"10 h {100 * figures['amplitude_error_after_10h']:+.1f} % (dashed: theory)",
                  fontsize=9)
     ax.legend(fontsize=7, ncol=3)

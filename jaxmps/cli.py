@@ -564,7 +564,8 @@ def _print_scores(scene, t, eta) -> None:
 
 def _print_solitary(cfg, t, eta) -> None:
     """Per gauge of a solitary wave: the crest's arrival and height against the first-order
-    theory (jaxmps.solitary), and the celerity fitted through the crests."""
+    theory (jaxmps.solitary), and the celerity fitted through the pulse centres
+    (:func:`jaxmps.solitary.pulse`, the arrival of the whole pulse) and through the crests."""
     import numpy as np
 
     from jaxmps.solitary import crests
@@ -577,11 +578,14 @@ def _print_solitary(cfg, t, eta) -> None:
             continue
         print(f"  gauge x = {r['x']:g} m: crest {r['height']:.4f} m "
               f"({100 * r['height_error']:+.1f} % of H = {wave.height:g} m) at t = "
-              f"{r['t_crest']:.3f} s (theory {r['t_theory']:.3f} s)")
-    if out["fit"] is not None:
-        f = out["fit"]
-        print(f"  celerity fitted through {f['gauges']} crests: {f['celerity']:.4f} m/s "
-              f"({100 * f['celerity_error']:+.2f} % against sqrt(g (h + H)) = {wave.c:.4f} m/s)")
+              f"{r['t_crest']:.3f} s (theory {r['t_theory']:.3f} s)"
+              + (f", pulse centre {r['t_pulse']:.3f} s" if r["t_pulse"] is not None else ""))
+    for key, what in (("fit_pulse", "pulse centres"), ("fit", "crests")):
+        f = out[key]
+        if f is not None:
+            print(f"  celerity fitted through {f['gauges']} {what}: {f['celerity']:.4f} m/s "
+                  f"({100 * f['celerity_error']:+.2f} % against sqrt(g (h + H)) = "
+                  f"{wave.c:.4f} m/s)")
 
 
 def _print_sea(scene, t, eta) -> None:

@@ -261,6 +261,70 @@ def crest(t: np.ndarray, eta: np.ndarray, half_width: int = 3) -> tuple[float, f
     return float(t[i] + tau_c), float(c0 + b * tau_c + a * tau_c**2)
 
 
+PULSE_LEVEL = 0.5
+"""The part of a gauge record :func:`pulse` fits: the contiguous samples around the largest one
+that stand above this fraction of it (the pulse's top half)."""
+
+
+def pulse(t: np.ndarray, eta: np.ndarray, level: float = PULSE_LEVEL,
+          iterations: int = 30) -> tuple[float, float, float]:
+    """The whole pulse of a gauge record: (centre s, amplitude m, rate 1/s) of the least-squares
+    fit eta ~ A sech^2(w (t - t_c)) to the contiguous samples around the largest sample of
+    ``eta`` (shape (T,), m; times ``t`` (T,) s) that exceed ``level`` times it.
+
+    The crest of :func:`crest` reads seven samples at the top; on a particle record whose flat
+    top carries noise of a few per cent of H it can jump by a tenth of a second between
+    neighbouring gauges. This fit weighs the whole top half of the pulse, both flanks, so its
+    centre is the arrival of the pulse. Gauss-Newton from the centroid of the top half; refused
+    (ValueError) when the top half reaches the record's ends or holds fewer than 5 samples."""
+    t, eta = np.asarray(t, float), np.asarray(eta, float)
+    i = int(np.argmax(eta))
+    top = eta[i]
+    if not top > 0.0:
+        raise ValueError("pulse: the record has no positive elevation")
+    lo, hi = i, i
+    while lo > 0 and eta[lo - 1] > level * top:
+        lo -= 1
+    while hi < len(eta) - 1 and eta[hi + 1] > level * top:
+        hi += 1
+    if lo == 0 or hi == len(eta) - 1:
+        raise ValueError(f"pulse: the top of the pulse (t = {t[i]:.4g} s) reaches the record's "
+                         "edge; the pulse did not pass within the record")
+    if hi - lo + 1 < 5:
+        raise ValueError(f"pulse: only {hi - lo + 1} samples above {level:g} of the largest; "
+                         "the record is too coarse for the pulse")
+    ts, es = t[lo:hi + 1], eta[lo:hi + 1]
+    wgt = es - level * top
+    tc = float(np.sum(ts * wgt) / np.sum(wgt))
+    amp = float(top)
+    # sech^2(w tau) = level at the half-width of the selected samples
+    rate = float(np.arccosh(1.0 / math.sqrt(level)) / (0.5 * (ts[-1] - ts[0])))
+    p = np.array([tc, amp, rate])
+    for _ in range(iterations):
+        tau = ts - p[0]
+        s2 = 1.0 / np.cosh(p[2] * tau) ** 2
+        th = np.tanh(p[2] * tau)
+        r = es - p[1] * s2
+        jac = np.stack([2.0 * p[1] * p[2] * s2 * th, s2, -2.0 * p[1] * tau * s2 * th], axis=1)
+        step, *_ = np.linalg.lstsq(jac, r, rcond=None)
+        p = p + step
+        if abs(step[0]) < 1e-9 and abs(step[1]) < 1e-9 * abs(p[1]):
+            break
+    if not (ts[0] <= p[0] <= ts[-1] and p[1] > 0.0 and p[2] > 0.0):
+        raise ValueError(f"pulse: the sech^2 fit left the pulse (t_c = {p[0]:.4g} s, "
+                         f"A = {p[1]:.3g} m, w = {p[2]:.3g} 1/s)")
+    return float(p[0]), float(p[1]), float(p[2])
+
+
+def _line(wave: Solitary, used: list[dict], key: str) -> dict | None:
+    if len(used) < 2:
+        return None
+    slope, _ = np.polyfit([r[key] for r in used], [r["x"] for r in used], 1)
+    return {"celerity": float(slope), "celerity_error": float(slope / wave.c - 1.0),
+            "celerity_error_third_order": float(slope / wave.c_third_order - 1.0),
+            "gauges": len(used), "x_range": [used[0]["x"], used[-1]["x"]]}
+
+
 def crests(wave: Solitary, x: ArrayLike, t: np.ndarray, eta: np.ndarray,
            fit_from: float = 0.0) -> dict:
     """Crests of gauge records against the theory of ``wave``.
@@ -270,7 +334,12 @@ def crests(wave: Solitary, x: ArrayLike, t: np.ndarray, eta: np.ndarray,
     crest's elevation), height_error (relative to H), or a note where no crest passed; and
     ``fit``: the celerity (m/s) of the least-squares line x = c t + b through the crests of
     the gauges at x >= ``fit_from`` (m), its error relative to sqrt(g (h + H)) and to the
-    third-order celerity, and the number of gauges (None with fewer than two)."""
+    third-order celerity, and the number of gauges (None with fewer than two).
+
+    Each gauge also carries the whole pulse of :func:`pulse`: t_pulse (s), height_pulse (m,
+    its fitted amplitude) and height_pulse_error, or pulse_note where the fit is refused; and
+    ``fit_pulse`` is the same line through the pulse centres (the arrival of the whole pulse,
+    less sensitive to noise on a flat crest than the crest's sample maximum)."""
     x = np.atleast_1d(np.asarray(x, float))
     eta = np.asarray(eta, float).reshape(len(t), len(x))
     rows: list[dict] = []
@@ -278,15 +347,18 @@ def crests(wave: Solitary, x: ArrayLike, t: np.ndarray, eta: np.ndarray,
         try:
             tc, hc = crest(t, eta[:, g])
         except ValueError as err:
-            rows.append({"x": float(xg), "t_crest": None, "height": None, "note": str(err)})
+            rows.append({"x": float(xg), "t_crest": None, "height": None, "note": str(err),
+                         "t_pulse": None})
             continue
-        rows.append({"x": float(xg), "t_crest": tc, "t_theory": float(wave.crest_time(xg)),
-                     "height": hc, "height_error": hc / wave.height - 1.0})
+        row = {"x": float(xg), "t_crest": tc, "t_theory": float(wave.crest_time(xg)),
+               "height": hc, "height_error": hc / wave.height - 1.0}
+        try:
+            tp, hp, _ = pulse(t, eta[:, g])
+            row.update(t_pulse=tp, height_pulse=hp, height_pulse_error=hp / wave.height - 1.0)
+        except ValueError as err:
+            row.update(t_pulse=None, pulse_note=str(err))
+        rows.append(row)
     used = [r for r in rows if r["t_crest"] is not None and r["x"] >= fit_from]
-    fit = None
-    if len(used) >= 2:
-        slope, _ = np.polyfit([r["t_crest"] for r in used], [r["x"] for r in used], 1)
-        fit = {"celerity": float(slope), "celerity_error": float(slope / wave.c - 1.0),
-               "celerity_error_third_order": float(slope / wave.c_third_order - 1.0),
-               "gauges": len(used), "x_range": [used[0]["x"], used[-1]["x"]]}
-    return {"gauges": rows, "fit": fit}
+    used_p = [r for r in used if r["t_pulse"] is not None]
+    return {"gauges": rows, "fit": _line(wave, used, "t_crest"),
+            "fit_pulse": _line(wave, used_p, "t_pulse")}

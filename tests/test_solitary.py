@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from jaxmps import load_scene
 from jaxmps.scene import SceneError
 from jaxmps.simulate import Runner
-from jaxmps.solitary import Solitary, celerity_third_order, crest, crests
+from jaxmps.solitary import Solitary, celerity_third_order, crest, crests, pulse
 from jaxmps.wavemaker import PADDLE_SIGNAL, make_paddle
 
 G = 9.807
@@ -229,6 +229,39 @@ def test_crest_fit_finds_a_sampled_peak_between_samples():
     assert out["fit"]["celerity_error"] == pytest.approx(0.0, abs=2e-4)
     with pytest.raises(ValueError, match="the crest did not pass within the record"):
         crest(t[:100], eta[:100, 2])
+
+
+def test_pulse_fit_times_a_noisy_record_where_the_crest_sample_jumps():
+    """A sech^2 record with correlated noise of 2 % of H (a 0.03 s Gaussian filter of white
+    noise, like a particle gauge's flat top): over 100 seeds the whole-pulse centre is within
+    0.025 s of the theory's crest (measured: std 0.006 s, largest 0.018 s) while the crest's
+    sample maximum scatters by 0.05 s (largest 0.135 s). On a clean record both are exact."""
+    w = Solitary(0.03, 0.3, g=G)
+    t = np.arange(0.0, 8.0, 0.01)
+    x = 2.0
+    t_true = float(w.crest_time(x))
+    clean = w.elevation(x, t)
+    tp, hp, rate = pulse(t, clean)
+    assert tp == pytest.approx(t_true, abs=1e-6)
+    assert hp == pytest.approx(w.height, rel=1e-6)
+    assert rate == pytest.approx(w.K * w.c, rel=1e-6)  # eta(t) at fixed x: sech^2(K c (t - t_c))
+    kernel = np.exp(-0.5 * (np.arange(-20, 21) * 0.01 / 0.03) ** 2)
+    kernel /= np.sqrt(np.sum(kernel**2))
+    err_p, err_c = [], []
+    for seed in range(100):
+        white = np.random.default_rng(seed).normal(size=t.size + 40)
+        eta = clean + 0.02 * w.height * np.convolve(white, kernel, mode="valid")[: t.size]
+        err_p.append(pulse(t, eta)[0] - t_true)
+        err_c.append(crest(t, eta)[0] - t_true)
+    err_p, err_c = np.abs(err_p), np.abs(err_c)
+    assert err_p.max() < 0.025, err_p.max()
+    assert np.std(err_p) < 0.25 * np.std(err_c), (np.std(err_p), np.std(err_c))
+    with pytest.raises(ValueError, match="the pulse did not pass within the record"):
+        cut = int(np.searchsorted(t, t_true)) + 5  # the record ends just past the crest
+        pulse(t[:cut], clean[:cut])
+    out = crests(w, [1.0, 2.0, 3.0], t, w.elevation(np.array([1.0, 2.0, 3.0])[None, :],
+                                                    t[:, None]))
+    assert out["fit_pulse"]["celerity_error"] == pytest.approx(0.0, abs=1e-5)
 
 
 # --- a coarse flume ---------------------------------------------------------------------------
