@@ -40,7 +40,9 @@ __all__ = [
     "Panels",
     "bed_height",
     "crossing",
+    "face_probes",
     "interior_probes",
+    "thinnest",
     "outline_particles",
     "point_in_polygon",
     "polygon",
@@ -200,6 +202,64 @@ def bed_height(profile: np.ndarray, x: np.ndarray) -> np.ndarray:
     """The bed's height z_b (m) at ``x`` (N,) m from the profile (P, 2) of increasing x (linear
     between points, constant beyond the ends)."""
     return np.interp(x, profile[:, 0], profile[:, 1])
+
+
+def face_probes(points, n: int, l0: float, length: float, height: float,
+                bed: np.ndarray | None, others: list[np.ndarray]) -> list[tuple[str, tuple]]:
+    """Pressure probe points on a body's wetted faces: ``n`` per edge, at (i + 1/2) / n of edge
+    j (from the body's point j to point j + 1, the order given, the last edge closing to the
+    first point), named ``e{j}.{i}``, each on the face itself (the probe's kernel then spans
+    the fluid in front of the face and the wall particles behind it, as a point on the
+    flume's end wall does). A point is wetted when the point l0/2 in front of it (along the
+    outward normal) lies inside the tank (0, length) x (0, height), above the bed profile
+    ``bed`` (P, 2) if given, and outside each polygon of ``others``; a face against the bed,
+    the end wall or another body carries no probe. Returns [(name, (x, z))]."""
+    p = polygon(points)
+    sign = 1.0 if polygon_area(p) > 0 else -1.0  # outward normal of a counter-clockwise edge
+    out: list[tuple[str, tuple]] = []
+    for j in range(len(p)):
+        a, b = p[j], p[(j + 1) % len(p)]
+        t = b - a
+        normal = sign * np.array([t[1], -t[0]]) / np.hypot(*t)
+        for i in range(n):
+            q = a + (i + 0.5) / n * t
+            front = q + 0.5 * l0 * normal
+            wet = 0.0 < front[0] < length and 0.0 < front[1] < height
+            if wet and bed is not None:
+                wet = front[1] > float(bed_height(bed, front[:1])[0])
+            if wet and any(point_in_polygon(front[None], o)[0] for o in others):
+                wet = False
+            if wet:
+                out.append((f"e{j}.{i}", (float(q[0]), float(q[1]))))
+    return out
+
+
+def thinnest(points) -> tuple[float, int]:
+    """The body's thickness (m) where it is thinnest and the edge it is measured from: from each
+    edge's midpoint, the distance along the inward normal to the nearest other edge (the
+    chord through the body); (inf, -1) when no chord meets an edge (not for a closed
+    polygon)."""
+    p = polygon(points)
+    sign = 1.0 if polygon_area(p) > 0 else -1.0
+    a, b = p, np.roll(p, -1, axis=0)
+    best, where = np.inf, -1
+    for j in range(len(p)):
+        t = b[j] - a[j]
+        m = 0.5 * (a[j] + b[j])
+        d = -sign * np.array([t[1], -t[0]]) / np.hypot(*t)  # inward
+        for k in range(len(p)):
+            if k == j:
+                continue
+            e = b[k] - a[k]
+            den = d[0] * (-e[1]) + d[1] * e[0]  # det([d, -e])
+            if abs(den) < 1e-14:
+                continue
+            r = a[k] - m
+            s_ray = (r[0] * (-e[1]) + r[1] * e[0]) / den
+            u = (d[0] * r[1] - d[1] * r[0]) / den
+            if s_ray > 1e-12 and -1e-12 <= u <= 1.0 + 1e-12 and s_ray < best:
+                best, where = float(s_ray), j
+    return best, where
 
 
 # -- particles along an outline ------------------------------------------------------------------

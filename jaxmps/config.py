@@ -249,9 +249,12 @@ class GaugesConfig:
 
 @dataclass(frozen=True)
 class ProbesConfig:
-    """Pressure probes at ``points`` ((x, z) m)."""
+    """Pressure probes at ``points`` ((x, z) m): ``probes.points`` first (named ``p0``, ``p1``,
+    ...), then the bodies' face probes (``BODY.e{j}.{i}``, :func:`jaxmps.scene.body_probes`);
+    ``names`` one per point."""
 
     points: tuple[tuple[float, float], ...]
+    names: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -356,9 +359,12 @@ def compile_scene(scene: Scene) -> Config:
                      for b in v["bodies"]))
     gauges = (GaugesConfig(x=tuple(v["gauges.x"]), interval=v["gauges.interval"],
                            width=v["gauges.width"] * l0) if v["gauges.x"] else None)
-    probes = (ProbesConfig(points=tuple((float(p[0]), float(p[1]))
-                                        for p in v["probes.points"]))
-              if v["probes.points"] else None)
+    from jaxmps.scene import body_probes
+
+    named = ([(f"p{i}", (float(p[0]), float(p[1]))) for i, p in enumerate(v["probes.points"])]
+             + body_probes(v))
+    probes = (ProbesConfig(points=tuple(q for _, q in named), names=tuple(n for n, _ in named))
+              if named else None)
     wave = wavemaker = absorber = None
     if t == "flume":
         from jaxmps.scene import design_case, paddle_components, paddle_series, solitary_wave

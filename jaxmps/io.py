@@ -8,7 +8,9 @@ physics (numpy and h5py only). Layout (later versions add to it, never rename):
   ``/frames/pressure`` (F, N) Pa
 - ``/gauges/x`` (G,) m, ``/gauges/t`` (T,) s, ``/gauges/eta`` (T, G) m (offset removed),
   ``/gauges/raw0`` (G,) m: the raw readings at t = 0 that are subtracted (in the state's dtype)
-- ``/probes/points`` (P, 2) m, ``/probes/t`` (T,) s, ``/probes/pressure`` (T, P) Pa
+- ``/probes/points`` (P, 2) m, ``/probes/t`` (T,) s, ``/probes/pressure`` (T, P) Pa,
+  ``/probes/names`` (P,) strings (``p0``, ... for ``probes.points``, ``BODY.e{j}.{i}`` for a
+  body's face probes; files written before it was added have no names)
 - ``/observables/<name>/t`` (T,) s, ``/observables/<name>/value`` (T, ...): each of
   ``output.observables`` (:mod:`jaxmps.observables`), from t = 0
 - ``/diagnostics/<name>`` (S,) per step: cg_iterations, cg_residual, n_surface, max_speed,
@@ -56,7 +58,7 @@ series of point clouds with velocity, pressure and kind.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -290,6 +292,7 @@ class Writer:
     def __init__(self, path: str | Path, kind: np.ndarray, kinds_json: str, scene_toml: str,
                  attrs: dict[str, Any], gauge_x: np.ndarray | None = None,
                  probe_points: np.ndarray | None = None, dtype=np.float32,
+                 probe_names: Sequence[str] | None = None,
                  diagnostics: Mapping[str, Any] | None = None,
                  params: Mapping[str, Any] | None = None,
                  state_shapes: Mapping[str, tuple[tuple[int, ...], Any]] | None = None,
@@ -327,6 +330,8 @@ class Writer:
         if probe_points is not None:
             p = f.create_group("probes")
             p.create_dataset("points", data=np.asarray(probe_points, np.float64))
+            if probe_names is not None:
+                p.create_dataset("names", data=list(probe_names), dtype=h5py.string_dtype())
             p.create_dataset("t", shape=(0,), maxshape=(None,), dtype=np.float64)
             p.create_dataset("pressure", shape=(0, len(probe_points)),
                              maxshape=(None, len(probe_points)), dtype=np.float64)

@@ -82,8 +82,10 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
                       f["gauges/eta"][: n["gauges"]])
         probes = None
         if "probes" in f and n["probes"] > 1:
+            names = ([b.decode() if isinstance(b, bytes) else str(b)
+                      for b in f["probes/names"][:]] if "probes/names" in f else None)
             probes = (f["probes/points"][:], f["probes/t"][: n["probes"]],
-                      f["probes/pressure"][: n["probes"]])
+                      f["probes/pressure"][: n["probes"]], names)
     from jaxmps.wavemaker import SEA_SIGNALS
 
     sea = cfg.wavemaker is not None and cfg.wavemaker.signal in SEA_SIGNALS
@@ -147,10 +149,13 @@ def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
             ax.set_title(f"{scene.name}: gauge spectra (Welch) against the target")
             ax.legend(fontsize=7, ncol=4)
         elif panel == "probes":
-            pts, tp, p = probes
+            pts, tp, p, names = probes
             rho_g = cfg.physics.rho * cfg.physics.g
             for j, (x, z) in enumerate(pts):
-                line, = ax.plot(tp, p[:, j], lw=1, label=f"({x:g}, {z:g}) m")
+                label = f"({x:g}, {z:g}) m"
+                if names is not None and names[j] != f"p{j}":  # a body's face probe
+                    label = f"{names[j]} {label}"
+                line, = ax.plot(tp, p[:, j], lw=1, label=label)
                 if scene.type == "tank":
                     ax.axhline(rho_g * max(cfg.geometry.depth - z, 0.0), ls="--", lw=0.8,
                                color=line.get_color())

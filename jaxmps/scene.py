@@ -365,7 +365,10 @@ SCHEMA: dict[str, Key] = {
            "simple polygons (at least 3 points, edges at least particles.spacing long, closed "
            "from the last point to the first) of wall and dummy particles inside the tank, off "
            "the paddle's travel, the bed and each other; loads in the 'body_loads' observable "
-           "(moment about each body's first point)", item_type=dict),
+           "(moment about each body's first point); optional probes = N: N pressure probes on "
+           "each wetted face (edge j from point j to point j + 1, at (i + 1/2)/N along it), "
+           "recorded with probes.points and named BODY.e{j}.{i} in /probes/names",
+           item_type=dict),
     ]
 }
 
@@ -447,10 +450,10 @@ def _coerce_bodies(name: str, value: list) -> list[dict[str, Any]]:
         if not isinstance(b, Mapping):
             raise SceneError(f"{name}: {b!r} is not a table {{name = \"...\", points = "
                              "[[x, z], ...]}")
-        extra = sorted(set(b) - {"name", "points"})
+        extra = sorted(set(b) - {"name", "points", "probes"})
         if extra:
-            raise SceneError(f"{name}[{i}]: unknown key {extra[0]!r}; a body has 'name' and "
-                             "'points'")
+            raise SceneError(f"{name}[{i}]: unknown key {extra[0]!r}; a body has 'name', "
+                             "'points' and optionally 'probes'")
         label = b.get("name")
         if not isinstance(label, str) or not label.strip():
             raise SceneError(f"{name}[{i}].name: {label!r}; allowed: a non-empty string")
@@ -467,7 +470,92 @@ def _coerce_bodies(name: str, value: list) -> list[dict[str, Any]]:
                                and math.isfinite(v) for v in p)):
                 raise SceneError(f"{name}[{i}].points ({label!r}): {p!r} is not a point [x, z] "
                                  "in metres")
-        out.append({"name": label, "points": [[float(p[0]), float(p[1])] for p in pts]})
+        body = {"name": label, "points": [[float(p[0]), float(p[1])] for p in pts]}
+        probes = b.get("probes", 0)
+        if (isinstance(probes, bool) or not isinstance(probes, int)
+                or not 0 <= probes <= MAX_FACE_PROBES):
+            raise SceneError(f"{name}[{i}].probes ({label!r}): {probes!r}; allowed: an integer "
+                             f"in [0, {MAX_FACE_PROBES}], the pressure probes on each wetted face")
+        if probes:  # 0, the default, is left out so that the table round-trips as given
+            body["probes"] = probes
+        out.append(body)
+    return out
+
+
+MAX_FACE_PROBES = 50
+"""The most pressure probes a body's ``probes`` puts on each of its faces."""
+
+
+def body_probes(v: Mapping[str, Any]) -> list[tuple[str, tuple[float, float]]]:
+    """The pressure probes of the bodies' ``probes`` keys: [(name, (x, z) m)], names
+    ``BODY.e{j}.{i}`` (:func:`jaxmps.bodies.face_probes`: on each wetted face, edge j from the
+    body's point j to point j + 1), in the order of the bodies. x from the paddle's mean face,
+    z = 0 at the deep bed."""
+    return [(f"{v['bodies'][k]['name']}.{n}", q)
+            for k in range(len(v["bodies"])) for n, q in _face_probes_of(v, k)]
+
+
+def _face_probes_of(v: Mapping[str, Any], k: int) -> list[tuple[str, tuple[float, float]]]:
+    """bodies[k]'s face probes, named by edge and index only (:func:`body_probes`)."""
+    from jaxmps import bodies as bm
+
+    b = v["bodies"][k]
+    if not b.get("probes"):
+        return []
+    flume = v["type"] == "flume"
+    length = v["flume.length"] if flume else v["tank.length"]
+    height = v["flume.height"] if flume else v["tank.height"]
+    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    others = [bm.polygon(o["points"]) for j, o in enumerate(v["bodies"]) if j != k]
+    return bm.face_probes(b["points"], b["probes"], v["particles.spacing"], length, height,
+                          bed, others)
+
+
+def _body_warnings(v: Mapping[str, Any]) -> list[str]:
+    """Bodies a run can resolve badly: thinner than its wall and dummy layers, a gap to the
+    bed or another body narrower than 2 particles.spacing (touching is fine), probes asked for
+    on a body with no wetted face."""
+    from jaxmps import bodies as bm
+
+    out: list[str] = []
+    if not v["bodies"]:
+        return out
+    l0 = v["particles.spacing"]
+    layers = v["particles.wall_layers"] + v["particles.dummy_layers"]
+    flume = v["type"] == "flume"
+    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    polys = [bm.polygon(b["points"]) for b in v["bodies"]]
+    for i, (b, p) in enumerate(zip(v["bodies"], polys, strict=True)):
+        what = f"bodies[{i}] ({b['name']!r})"
+        thick, edge = bm.thinnest(p)
+        if thick < layers * l0 * (1 - 1e-9):
+            reach = (max(v["physics.re_n"], v["physics.re_lap"]) - 1.0) * l0
+            through = (f"; under (re - 1) particles.spacing = {reach:.4g} m the fluid on one "
+                       "side is inside the kernel of the fluid on the other: they interact "
+                       "through the body" if thick < reach else "")
+            out.append(f"{what}: {thick:.4g} m thick at its edge {edge}, thinner than its "
+                       f"wall_layers + dummy_layers = {layers} particle layers "
+                       f"({layers * l0:.4g} m): the layers behind its faces overlap{through}")
+        if bed is not None:
+            x = np.linspace(p[:, 0].min(), p[:, 0].max(), 64)
+            gap = bm.segment_distance(np.stack([x, bm.bed_height(bed, x)], axis=1),
+                                      p, np.roll(p, -1, axis=0)).min()
+            if 1e-9 < gap < 2.0 * l0:
+                out.append(f"{what}: a gap of {gap:.4g} m to the bed, under 2 particles.spacing "
+                           f"= {2 * l0:.4g} m: too narrow for the fluid lattice (touch the bed "
+                           "or leave 2 spacings)")
+        for k in range(i):
+            q = polys[k]
+            gap = min(bm.segment_distance(p, q, np.roll(q, -1, axis=0)).min(),
+                      bm.segment_distance(q, p, np.roll(p, -1, axis=0)).min())
+            if 1e-9 < gap < 2.0 * l0:
+                out.append(f"{what}: a gap of {gap:.4g} m to bodies[{k}] "
+                           f"({v['bodies'][k]['name']!r}), under 2 particles.spacing = "
+                           f"{2 * l0:.4g} m: too narrow for the fluid lattice")
+        if b.get("probes") and not _face_probes_of(v, i):
+            out.append(f"{what}.probes: {b['probes']!r} per face, but no face of the body is "
+                       "wetted (it touches the bed, the walls or other bodies on every side); "
+                       "no probe is placed")
     return out
 
 
@@ -560,7 +648,7 @@ class Scene:
 
     @property
     def has_probes(self) -> bool:
-        return len(self["probes.points"]) > 0
+        return len(self["probes.points"]) > 0 or bool(body_probes(self.values))
 
     @property
     def has_wavemaker(self) -> bool:
@@ -740,7 +828,8 @@ def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) ->
         raise SceneError(f"output.frame_interval: {v['output.frame_interval']!r} s is shorter "
                          f"than time.dt = {v['time.dt']!r} s (0 disables frames)")
     fi, gi = v["output.frame_interval"], v["gauges.interval"]
-    sampled = v["gauges.x"] or v["probes.points"] or v["output.observables"]
+    sampled = (v["gauges.x"] or v["probes.points"] or v["output.observables"]
+               or any(b.get("probes") for b in v["bodies"]))
     if sampled and fi > 0 and abs(fi / gi - round(fi / gi)) > 1e-6:
         raise SceneError(f"output.frame_interval: {fi!r} s is not a whole multiple of "
                          f"gauges.interval = {gi!r} s (the sampling interval)")
@@ -844,7 +933,7 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         # A gradient's accuracy follows the forward solve's: 10x looser costs 1e-3 of a
         # float32 gradient and saves 16 % of its time (experiments/grad_cost.py --adjoint).
         out["solver.adjoint_tol"] = min(10.0 * out["solver.cg_tol"], 0.1)
-    warnings: list[str] = []
+    warnings: list[str] = _body_warnings(out)
     if scene_type == "flume":
         warnings += (_solitary_warnings(out) if out["wavemaker.signal"] == SOLITARY
                      else [f"wave: {msg}" for msg in wavetheory.validity(case)])

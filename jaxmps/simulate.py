@@ -400,6 +400,7 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
                         gauge_x=np.asarray(cfg.gauges.x) if cfg.gauges is not None else None,
                         probe_points=np.asarray(cfg.probes.points)
                         if cfg.probes is not None else None,
+                        probe_names=cfg.probes.names if cfg.probes is not None else None,
                         dtype=np.dtype(m.dtype), diagnostics=runner.diagnostic_dtypes(),
                         params={"delta": np.asarray(params.delta),
                                 "stroke_gain": np.asarray(params.stroke_gain)},

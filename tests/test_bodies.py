@@ -27,8 +27,10 @@ TANK = {"tank.length": 1.0, "tank.depth": 0.5, "tank.height": 0.6, "particles.sp
 
 
 def tank(bodies, **extra):
-    return load_scene("hydrostatic", {**TANK, "bodies": [{"name": n, "points": p}
-                                                         for n, p in bodies], **extra})
+    """The still tank with ``bodies`` [(name, points) or (name, points, probes per face)]."""
+    return load_scene("hydrostatic", {**TANK, "bodies": [
+        {"name": b[0], "points": b[1], **({"probes": b[2]} if len(b) > 2 else {})}
+        for b in bodies], **extra})
 
 
 @pytest.fixture(scope="module")
@@ -144,8 +146,9 @@ def test_dry_panels_carry_no_load_and_a_uniform_pressure_none(model):
 @pytest.fixture(scope="module")
 def settled(tmp_path_factory):
     """1 s of the still tank with the submerged and the piercing box, l0 = 0.025 m (1,208
-    particles), loads recorded every 0.02 s into the HDF5 file."""
-    sc = tank([("sub", SUB), ("pierce", PIERCE)],
+    particles), loads recorded every 0.02 s into the HDF5 file, two pressure probes on each
+    face of the submerged box."""
+    sc = tank([("sub", SUB, 2), ("pierce", PIERCE)],
               **{"output.observables": ["body_loads", "wall_loads"], "time.duration": 1.0})
     out = tmp_path_factory.mktemp("bodies") / "still.h5"
     return sc, simulate(sc, out=out), out
@@ -185,6 +188,81 @@ def test_loads_are_written_to_the_file(settled):
         assert value.shape == (len(t), 2, 3)
         assert f["observables/wall_loads/value"].shape == (len(t), 3, 3)
     np.testing.assert_array_equal(value, res.observables["body_loads"][1])
+
+
+def test_face_probes_sit_on_the_wetted_faces_and_read_the_hydrostatic_pressure(settled):
+    """Two probes per face of the submerged box, named BODY.e{edge}.{i} after probes.points;
+    averaged over 0.5-1 s each reads rho g (h - z) within 4 % of the top face's pressure (the
+    loads' tolerance: MPS still water at 20 rows sits 1-3 % below hydrostatic), h the top fluid
+    row."""
+    sc, res, out = settled
+    cfg = sc.compile()
+    names = list(cfg.probes.names)
+    assert names == [f"sub.e{j}.{i}" for j in range(4) for i in range(2)]
+    pts = np.asarray(cfg.probes.points)
+    np.testing.assert_allclose(pts, [[0.35, 0.1], [0.45, 0.1], [0.5, 0.15], [0.5, 0.25],
+                                     [0.45, 0.3], [0.35, 0.3], [0.3, 0.25], [0.3, 0.15]])
+    with h5py.File(out, "r") as f:
+        assert [n.decode() for n in f["probes/names"][:]] == names
+        np.testing.assert_array_equal(f["probes/points"][:], pts)
+        t, p = f["probes/t"][:], f["probes/pressure"][:]
+    model = make_model(sc)
+    h = model.particles.position[model.fluid_np, 1].max()
+    rho, g = sc["physics.rho"], sc["physics.g"]
+    late = t >= 0.5
+    exact = rho * g * (h - pts[:, 1])
+    mean = p[late].mean(axis=0)
+    assert np.all(np.abs(mean - exact) < 0.04 * exact.min()), (mean, exact)
+    from jaxmps.cli import main  # the plot labels each face probe by its name
+
+    png = out.with_name("still_probes.png")
+    assert main(["plot", str(out), "--out", str(png)]) == 0 and png.stat().st_size > 20_000
+
+
+def test_face_probes_skip_faces_against_the_floor_and_other_bodies():
+    foot = [[0.3, 0.0], [0.5, 0.0], [0.5, 0.2], [0.3, 0.2]]  # on the floor
+    beside = [[0.5, 0.0], [0.6, 0.0], [0.6, 0.3], [0.5, 0.3]]  # against foot's right face
+    sc = tank([("foot", foot, 1), ("beside", beside, 3)])
+    names = sc.compile().probes.names
+    # foot: e0 (the bottom) on the floor, e1 (x = 0.5) against beside: no probes there
+    assert [n for n in names if n.startswith("foot.")] == ["foot.e2.0", "foot.e3.0"]
+    # beside: its left face (e3, x = 0.5) is wetted above foot's top (z 0.2-0.3) only
+    pts = dict(zip(names, sc.compile().probes.points, strict=True))
+    assert {n for n in names if n.startswith("beside.e3")} == {"beside.e3.0"}
+    assert pts["beside.e3.0"] == pytest.approx((0.5, 0.25))
+    assert not any(n.startswith("beside.e0") for n in names)
+    # probes.points come first, named p0, p1, ...
+    sc = tank([("foot", foot, 1)], **{"probes.points": [[0.8, 0.1]]})
+    assert sc.compile().probes.names[:2] == ("p0", "foot.e1.0") and sc.has_probes
+    assert tank([("foot", foot)]).compile().probes is None
+
+
+@pytest.mark.parametrize("probes", [-1, 1.5, True, 51, "2"])
+def test_a_bad_probes_count_is_rejected(probes):
+    with pytest.raises(SceneError, match=r"bodies\[0\]\.probes \('sub'\): .*allowed: an integer "
+                                         r"in \[0, 50\]"):
+        tank([("sub", SUB, probes)])
+
+
+def test_thin_bodies_and_narrow_gaps_are_warned():
+    plate = [[0.3, 0.2], [0.6, 0.2], [0.6, 0.25], [0.3, 0.25]]  # 0.05 m: 2 of its 4 layers
+    w = tank([("plate", plate)]).warnings
+    assert any(m.startswith("bodies[0] ('plate'): 0.05 m thick at its edge 0, thinner than its "
+                            "wall_layers + dummy_layers = 4 particle layers (0.1 m)")
+               and "interact through the body" in m for m in w), w  # 0.05 < 2.1 l0
+    slab = [[0.3, 0.2], [0.6, 0.2], [0.6, 0.275], [0.3, 0.275]]  # 3 layers: overlap only
+    w = [m for m in tank([("slab", slab)]).warnings if m.startswith("bodies")]
+    assert len(w) == 1 and "0.075 m thick" in w[0] and "through" not in w[0], w
+    low = [[0.3, 0.03], [0.5, 0.03], [0.5, 0.3], [0.3, 0.3]]  # 0.03 m above the floor
+    assert not [m for m in tank([("low", low)]).warnings if "gap" in m]  # a tank: no bed
+    sc = load_scene("beach", {"bodies": [{"name": "low", "points": [[1.0, 0.015], [1.3, 0.015],
+                                                                     [1.3, 0.25], [1.0, 0.25]]}]})
+    assert any(m.startswith("bodies[0] ('low'): a gap of 0.015 m to the bed")
+               for m in sc.warnings), sc.warnings
+    near = [[0.52, 0.1], [0.7, 0.1], [0.7, 0.3], [0.52, 0.3]]  # 0.02 m from SUB's right face
+    assert any("a gap of 0.02 m to bodies[0] ('sub')" in m
+               for m in tank([("sub", SUB), ("near", near)]).warnings)
+    assert not [m for m in tank([("sub", SUB)]).warnings if m.startswith("bodies")]
 
 
 @pytest.mark.parametrize("bodies, needle", [
@@ -236,8 +314,9 @@ def test_a_scene_file_with_bodies_tables_round_trips(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text('type = "tank"\n[tank]\nlength = 1.0\n[particles]\nspacing = 0.025\n'
                     '[[bodies]]\nname = "sub"\npoints = [[0.3, 0.1], [0.5, 0.1], [0.5, 0.3], '
-                    '[0.3, 0.3]]\n')
+                    '[0.3, 0.3]]\nprobes = 3\n')
     sc = load_scene(path)
     again = from_toml(sc.to_toml())
     assert again.values == sc.values
     assert again.compile().geometry.bodies[0].points[0] == (0.3, 0.1)
+    assert len(again.compile().probes.names) == 12 and again["bodies"][0]["probes"] == 3
