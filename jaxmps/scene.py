@@ -513,8 +513,8 @@ def _face_probes_of(v: Mapping[str, Any], k: int) -> list[tuple[str, tuple[float
 
 def _body_warnings(v: Mapping[str, Any]) -> list[str]:
     """Bodies a run can resolve badly: thinner than its wall and dummy layers, a gap to the
-    bed or another body narrower than 2 particles.spacing (touching is fine), probes asked for
-    on a body with no wetted face."""
+    bed (or the floor), the end wall, a tank's left wall or another body narrower than 2
+    particles.spacing (touching is fine), probes asked for on a body with no wetted face."""
     from jaxmps import bodies as bm
 
     out: list[str] = []
@@ -524,6 +524,8 @@ def _body_warnings(v: Mapping[str, Any]) -> list[str]:
     layers = v["particles.wall_layers"] + v["particles.dummy_layers"]
     flume = v["type"] == "flume"
     bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    length = v["flume.length"] if flume else v["tank.length"]
+    height = v["flume.height"] if flume else v["tank.height"]
     polys = [bm.polygon(b["points"]) for b in v["bodies"]]
     for i, (b, p) in enumerate(zip(v["bodies"], polys, strict=True)):
         what = f"bodies[{i}] ({b['name']!r})"
@@ -536,14 +538,20 @@ def _body_warnings(v: Mapping[str, Any]) -> list[str]:
             out.append(f"{what}: {thick:.4g} m thick at its edge {edge}, thinner than its "
                        f"wall_layers + dummy_layers = {layers} particle layers "
                        f"({layers * l0:.4g} m): the layers behind its faces overlap{through}")
-        if bed is not None:
-            x = np.linspace(p[:, 0].min(), p[:, 0].max(), 64)
-            gap = bm.segment_distance(np.stack([x, bm.bed_height(bed, x)], axis=1),
-                                      p, np.roll(p, -1, axis=0)).min()
+        x = np.linspace(p[:, 0].min(), p[:, 0].max(), 64)
+        walls = [("the bed", np.stack([x, bm.bed_height(bed, x) if bed is not None
+                                       else np.zeros_like(x)], axis=1)),
+                 ("the end wall", np.stack([np.full(64, length),
+                                            np.linspace(0.0, height, 64)], axis=1))]
+        if not flume:
+            walls.append(("the left wall", np.stack([np.zeros(64),
+                                                     np.linspace(0.0, height, 64)], axis=1)))
+        for label, line in walls:  # sampled lines: gaps well under l0 are found
+            gap = bm.segment_distance(line, p, np.roll(p, -1, axis=0)).min()
             if 1e-9 < gap < 2.0 * l0:
-                out.append(f"{what}: a gap of {gap:.4g} m to the bed, under 2 particles.spacing "
-                           f"= {2 * l0:.4g} m: too narrow for the fluid lattice (touch the bed "
-                           "or leave 2 spacings)")
+                out.append(f"{what}: a gap of {gap:.4g} m to {label}, under 2 "
+                           f"particles.spacing = {2 * l0:.4g} m: too narrow for the fluid "
+                           "lattice (touch it or leave 2 spacings)")
         for k in range(i):
             q = polys[k]
             gap = min(bm.segment_distance(p, q, np.roll(q, -1, axis=0)).min(),

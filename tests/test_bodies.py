@@ -254,7 +254,10 @@ def test_thin_bodies_and_narrow_gaps_are_warned():
     w = [m for m in tank([("slab", slab)]).warnings if m.startswith("bodies")]
     assert len(w) == 1 and "0.075 m thick" in w[0] and "through" not in w[0], w
     low = [[0.3, 0.03], [0.5, 0.03], [0.5, 0.3], [0.3, 0.3]]  # 0.03 m above the floor
-    assert not [m for m in tank([("low", low)]).warnings if "gap" in m]  # a tank: no bed
+    assert any(m.startswith("bodies[0] ('low'): a gap of 0.03 m to the bed")
+               for m in tank([("low", low)]).warnings)
+    wall = [[0.3, 0.1], [0.98, 0.1], [0.98, 0.3], [0.3, 0.3]]  # 0.02 m from the end wall
+    assert any("a gap of 0.02 m to the end wall" in m for m in tank([("w", wall)]).warnings)
     sc = load_scene("beach", {"bodies": [{"name": "low", "points": [[1.0, 0.015], [1.3, 0.015],
                                                                      [1.3, 0.25], [1.0, 0.25]]}]})
     assert any(m.startswith("bodies[0] ('low'): a gap of 0.015 m to the bed")
