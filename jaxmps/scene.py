@@ -964,6 +964,17 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             if x > x_abs:
                 warnings.append(f"gauges.x: {x!r} m lies inside the absorber (x > {x_abs:g} m): "
                                 "it records damped waves")
+    if scene_type == "flume" and out["flume.bed"]:
+        from jaxmps.bodies import bed_height
+
+        bed = np.asarray(out["flume.bed"], float)
+        for x in out["gauges.x"]:
+            zb = float(bed_height(bed, np.asarray([x]))[0])
+            if zb >= out["flume.depth"]:
+                warnings.append(f"gauges.x: {x!r} m is on dry bed at rest (the bed is at "
+                                f"z = {zb:.4g} m, the still water at {out['flume.depth']!r} m): "
+                                "it reads zero until the water reaches it, and its elevation is "
+                                "a depth on the bed there, not a surface about still water")
     fi = out["output.frame_interval"]
     if fi > out["time.duration"]:
         warnings.append(f"output.frame_interval: {fi!r} s is longer than time.duration = "

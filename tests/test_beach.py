@@ -153,3 +153,12 @@ def test_bad_beach_input_is_refused_with_the_key_and_the_limit(sets, match):
 def test_a_zero_length_needs_a_beach():
     with pytest.raises(SceneError, match=r"flume.length: 0 m; allowed: > 0 m \(0 derives"):
         load_scene("default", {"flume.length": 0.0})
+
+
+def test_a_gauge_on_the_dry_beach_is_warned():
+    """On a 1:10 beach the shoreline moves to 4.44 m: the scene's gauge at 6.21 m is on dry
+    bed, which the scene says (the built-in 1:19.85 beach has every gauge in the water)."""
+    steep = load_scene("beach", {"beach.slope": 10.0})
+    dry = [m for m in steep.warnings if "on dry bed" in m]
+    assert len(dry) == 1 and dry[0].startswith("gauges.x: 6.21 m is on dry bed at rest"), dry
+    assert not [m for m in load_scene("beach").warnings if "on dry bed" in m]
