@@ -964,6 +964,16 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             if x > x_abs:
                 warnings.append(f"gauges.x: {x!r} m lies inside the absorber (x > {x_abs:g} m): "
                                 "it records damped waves")
+    sampled = (out["gauges.x"] or out["probes.points"] or out["output.observables"]
+               or any(b.get("probes") for b in out["bodies"]))
+    if sampled:
+        gi, dt = out["gauges.interval"], out["time.dt"]
+        every = max(1, round(gi / dt))
+        if abs(every * dt - gi) > 1e-3 * gi:  # over 0.1 % off
+            warnings.append(f"gauges.interval: {gi!r} s is not a whole multiple of time.dt = "
+                            f"{dt!r} s: gauges, probes and observables are sampled every "
+                            f"{every} steps, {every * dt:.6g} s apart (the files' times are the "
+                            "steps' own)")
     if scene_type == "flume" and out["flume.bed"]:
         from jaxmps.bodies import bed_height
 

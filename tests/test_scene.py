@@ -123,3 +123,15 @@ def test_parse_override_values():
 def test_every_key_is_documented():
     for key in SCHEMA.values():
         assert key.unit and key.doc, key.name
+
+
+def test_a_sampling_interval_that_is_not_a_whole_number_of_steps_is_warned():
+    """gauges.interval / time.dt is rounded to whole steps; over 0.1 % off, the scene says what
+    interval the records really have."""
+    sc = load_scene("small_flume", {"time.dt": 0.006, "gauges.interval": 0.02})
+    msg = [m for m in sc.warnings if m.startswith("gauges.interval")]
+    assert msg == ["gauges.interval: 0.02 s is not a whole multiple of time.dt = 0.006 s: "
+                   "gauges, probes and observables are sampled every 3 steps, 0.018 s apart "
+                   "(the files' times are the steps' own)"], sc.warnings
+    assert sc.compile().time.sample_every == 3
+    assert not [m for m in load_scene("small_flume").warnings if m.startswith("gauges.interval")]
