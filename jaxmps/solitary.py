@@ -278,6 +278,8 @@ def pulse(t: np.ndarray, eta: np.ndarray, level: float = PULSE_LEVEL,
     centre is the arrival of the pulse. Gauss-Newton from the centroid of the top half; refused
     (ValueError) when the top half reaches the record's ends or holds fewer than 5 samples."""
     t, eta = np.asarray(t, float), np.asarray(eta, float)
+    if not np.all(np.isfinite(eta)):
+        raise ValueError("pulse: the record holds non-finite samples")
     i = int(np.argmax(eta))
     top = eta[i]
     if not top > 0.0:
