@@ -42,7 +42,6 @@ __all__ = [
     "crossing",
     "face_probes",
     "interior_probes",
-    "thinnest",
     "outline_particles",
     "point_in_polygon",
     "polygon",
@@ -50,6 +49,7 @@ __all__ = [
     "polygons_overlap",
     "segment_distance",
     "simple_polygon_problem",
+    "thinnest",
 ]
 
 _DROP = 0.3  # l0: a candidate nearer another edge than (k + 1/2 - _DROP) l0 is dropped

@@ -2,9 +2,9 @@
 
 Owns the closed-form solitary wave the flume is compared against (REFERENCE.md section 16), the
 piston trajectory that generates it, tabulated once at setup for the traced paddle signal
-(``wavemaker.signal = 'solitary'`` in :mod:`jaxmps.wavemaker`), and the crest measurement of a
-gauge record; must not touch JAX, particles or scenes (numpy only; the scene layer builds a
-:class:`Solitary` from ``wave.height`` and the simulated ``flume.depth``).
+(``wavemaker.signal = 'solitary'`` in :mod:`jaxmps.wavemaker`), and the crest and pulse-arrival
+measurements of a gauge record; must not touch JAX, particles or scenes (numpy only; the scene
+layer builds a :class:`Solitary` from ``wave.height`` and the simulated ``flume.depth``).
 
 Coordinates and units (SI: m, s, m/s): x from the paddle's mean face, positive towards the
 waves; z up with z = 0 at the bed, so the still water is at z = h; t from the start of the
@@ -58,6 +58,7 @@ __all__ = [
     "celerity_third_order",
     "crest",
     "crests",
+    "pulse",
 ]
 
 THETA_EDGE: float = 4.5
