@@ -290,10 +290,16 @@ class Config:
         return self.geometry.l0
 
 
+def sample_steps(interval: float, dt: float) -> int:
+    """Steps between two samples of ``interval`` s at a step of ``dt`` s: the nearest whole
+    number, at least 1 (the scene warns when that is over 0.1 % off the interval)."""
+    return max(1, int(round(interval / dt)))
+
+
 def _schedule(v, has_samples: bool) -> TimeConfig:
     dt = v["time.dt"]
     if has_samples:
-        sample_every = max(1, int(round(v["gauges.interval"] / dt)))
+        sample_every = sample_steps(v["gauges.interval"], dt)
     elif v["output.frame_interval"] > 0:
         sample_every = max(1, int(round(v["output.frame_interval"] / dt)))
     else:

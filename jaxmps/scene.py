@@ -486,6 +486,21 @@ MAX_FACE_PROBES = 50
 """The most pressure probes a body's ``probes`` puts on each of its faces."""
 
 
+def _extent(v: Mapping[str, Any]) -> tuple[bool, float, float, np.ndarray | None]:
+    """(is a flume, inner length m, wall height m, the flume.bed profile (P, 2) or None)."""
+    flume = v["type"] == "flume"
+    length = v["flume.length"] if flume else v["tank.length"]
+    height = v["flume.height"] if flume else v["tank.height"]
+    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    return flume, length, height, bed
+
+
+def _sampled(v: Mapping[str, Any]) -> bool:
+    """Whether the run records samples: gauges, probes (given or on bodies) or observables."""
+    return bool(v["gauges.x"] or v["probes.points"] or v["output.observables"]
+                or any(b.get("probes") for b in v["bodies"]))
+
+
 def body_probes(v: Mapping[str, Any]) -> list[tuple[str, tuple[float, float]]]:
     """The pressure probes of the bodies' ``probes`` keys: [(name, (x, z) m)], names
     ``BODY.e{j}.{i}`` (:func:`jaxmps.bodies.face_probes`: on each wetted face, edge j from the
@@ -502,10 +517,7 @@ def _face_probes_of(v: Mapping[str, Any], k: int) -> list[tuple[str, tuple[float
     b = v["bodies"][k]
     if not b.get("probes"):
         return []
-    flume = v["type"] == "flume"
-    length = v["flume.length"] if flume else v["tank.length"]
-    height = v["flume.height"] if flume else v["tank.height"]
-    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    _, length, height, bed = _extent(v)
     others = [bm.polygon(o["points"]) for j, o in enumerate(v["bodies"]) if j != k]
     return bm.face_probes(b["points"], b["probes"], v["particles.spacing"], length, height,
                           bed, others)
@@ -522,10 +534,7 @@ def _body_warnings(v: Mapping[str, Any]) -> list[str]:
         return out
     l0 = v["particles.spacing"]
     layers = v["particles.wall_layers"] + v["particles.dummy_layers"]
-    flume = v["type"] == "flume"
-    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
-    length = v["flume.length"] if flume else v["tank.length"]
-    height = v["flume.height"] if flume else v["tank.height"]
+    flume, length, height, bed = _extent(v)
     polys = [bm.polygon(b["points"]) for b in v["bodies"]]
     for i, (b, p) in enumerate(zip(v["bodies"], polys, strict=True)):
         what = f"bodies[{i}] ({b['name']!r})"
@@ -836,9 +845,7 @@ def _check_geometry(v: dict[str, Any], derived: frozenset[str] = frozenset()) ->
         raise SceneError(f"output.frame_interval: {v['output.frame_interval']!r} s is shorter "
                          f"than time.dt = {v['time.dt']!r} s (0 disables frames)")
     fi, gi = v["output.frame_interval"], v["gauges.interval"]
-    sampled = (v["gauges.x"] or v["probes.points"] or v["output.observables"]
-               or any(b.get("probes") for b in v["bodies"]))
-    if sampled and fi > 0 and abs(fi / gi - round(fi / gi)) > 1e-6:
+    if _sampled(v) and fi > 0 and abs(fi / gi - round(fi / gi)) > 1e-6:
         raise SceneError(f"output.frame_interval: {fi!r} s is not a whole multiple of "
                          f"gauges.interval = {gi!r} s (the sampling interval)")
     if v["gauges.interval"] < v["time.dt"]:
@@ -964,11 +971,11 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             if x > x_abs:
                 warnings.append(f"gauges.x: {x!r} m lies inside the absorber (x > {x_abs:g} m): "
                                 "it records damped waves")
-    sampled = (out["gauges.x"] or out["probes.points"] or out["output.observables"]
-               or any(b.get("probes") for b in out["bodies"]))
-    if sampled:
+    if _sampled(out):
+        from jaxmps.config import sample_steps
+
         gi, dt = out["gauges.interval"], out["time.dt"]
-        every = max(1, round(gi / dt))
+        every = sample_steps(gi, dt)
         if abs(every * dt - gi) > 1e-3 * gi:  # over 0.1 % off
             warnings.append(f"gauges.interval: {gi!r} s is not a whole multiple of time.dt = "
                             f"{dt!r} s: gauges, probes and observables are sampled every "
@@ -1206,10 +1213,7 @@ def _check_bodies(v: Mapping[str, Any]) -> None:
                              "needs at least one [[bodies]] table")
         return
     l0 = v["particles.spacing"]
-    flume = v["type"] == "flume"
-    length = v["flume.length"] if flume else v["tank.length"]
-    height = v["flume.height"] if flume else v["tank.height"]
-    bed = np.asarray(v["flume.bed"], float) if flume and v["flume.bed"] else None
+    flume, length, height, bed = _extent(v)
     reach = paddle_reach(v) if flume else 0.0
     polys = []
     for i, b in enumerate(v["bodies"]):
