@@ -29,6 +29,7 @@ from jaxmps.surface import free_surface
 
 __all__ = [
     "AV_FORM",
+    "AVConstants",
     "GRADIENT_FORM",
     "GRADIENT_REFERENCE",
     "LAPLACIAN",
@@ -92,8 +93,22 @@ class SourceContext(NamedTuple):
 
 AV_FORM = Registry(
     "physics.av_form",
-    "artificial viscosity's velocity-difference form: fn(velocity (N, 2), idx, geom, w (N, K) "
-    "of fluid neighbours at re_n, n0, det_min) -> grad_u (N, 2, 2) or None (the seed's u_ji)")
+    "artificial viscosity: fn(velocity (N, 2), idx, geom, w (N, K) of fluid neighbours at "
+    "re_n, mask (N, K) of the pairs it acts on, delta, c: AVConstants) -> acceleration "
+    "(N, 2) m/s^2")
+
+
+class AVConstants(NamedTuple):
+    """What an artificial-viscosity form may use besides the pairs: radius ``re`` (m), sound
+    speed ``c`` (m/s), ``n0`` at re, ``det_min`` of the corrected gradient,
+    ``approaching_only``, and the ``fluid`` (N,) mask."""
+
+    re: float
+    c: float
+    n0: float
+    det_min: float
+    approaching_only: bool
+    fluid: Array
 WARM_START = Registry(
     "solver.warm_start",
     "CG initial guess: fn(pressure (N,), pressure_prev (N,)) -> guess (N,)")
@@ -262,15 +277,27 @@ def _hl_laplacian(geom: ops.PairGeometry, re: float, l0: float) -> Array:
 
 # -- artificial viscosity form ----------------------------------------------------------------
 @AV_FORM.register("seed")
-def _av_seed(velocity, idx, geom, w, n0, det_min):
+def _av_seed(velocity, idx, geom, w, mask, delta, k: AVConstants):
     """The seed's term on u_ji itself."""
-    return None
+    return ops.artificial_viscosity(velocity, idx, geom, mask, k.re, k.c, k.n0, delta,
+                                    k.approaching_only)
 
 
 @AV_FORM.register("filtered")
-def _av_filtered(velocity, idx, geom, w, n0, det_min):
+def _av_filtered(velocity, idx, geom, w, mask, delta, k: AVConstants):
     """On u_ji less its linear part: the corrected velocity gradient of fluid neighbours."""
-    return ops.velocity_gradient(velocity, idx, geom, w, n0, det_min)
+    grad_u = ops.velocity_gradient(velocity, idx, geom, w, k.n0, k.det_min)
+    return ops.artificial_viscosity(velocity, idx, geom, mask, k.re, k.c, k.n0, delta,
+                                    k.approaching_only, grad_u)
+
+
+@AV_FORM.register("residual")
+def _av_residual(velocity, idx, geom, w, mask, delta, k: AVConstants):
+    """The seed's term on what the local linear fit leaves of u, applied symmetrically
+    (R^T A R, :func:`jaxmps.operators.residual_artificial_viscosity`): dissipative, momentum
+    kept, blind to linear fields; ``physics.av_approaching_only`` does not apply."""
+    return ops.residual_artificial_viscosity(velocity, idx, geom, w, mask, k.re, k.c, k.n0,
+                                             delta, k.det_min, k.fluid)
 
 
 # -- CG warm start ----------------------------------------------------------------------------

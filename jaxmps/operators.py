@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 from jax import Array
 
@@ -31,6 +32,8 @@ __all__ = [
     "piezometric_min",
     "artificial_viscosity",
     "velocity_gradient",
+    "fit_residual",
+    "residual_artificial_viscosity",
     "density_rate",
     "cmps_gradient",
     "surface_ghost_weight",
@@ -194,6 +197,44 @@ def artificial_viscosity(
     s = dot / (r * r + 0.01 * re * re) * (re / r) ** 2 / r
     s = jnp.where(w_mask, s, 0.0)
     return (delta * c / n0) * jnp.einsum("nk,nka->na", s, geom.rij)
+
+
+def fit_residual(u: Array, idx: Array, geom: PairGeometry, w: Array, n0: float,
+                 det_min: float, fluid: Array) -> Array:
+    """What the local linear fit leaves of the velocity at each fluid particle (m/s), (N, 2).
+
+    v_i = -(1/W_i) sum_j w_ij (u_j - u_i - G_i r_ij), W_i = sum_j w_ij, with G the corrected
+    velocity gradient (:func:`velocity_gradient`) of the same weights ``w`` (N, K), which
+    should be zero for non-fluid neighbours. Zero for any linear field wherever the corrective
+    matrix is regular (free surface included); order (k re)^2 u for a smooth field of
+    wavenumber k; about u_i - <u>_i for particle-scale noise. Zero for non-``fluid`` (N,)
+    particles and for particles with no weighted neighbour. Linear in ``u``.
+    """
+    g = velocity_gradient(u, idx, geom, w, n0, det_min)
+    du = gather(u, idx) - u[:, None, :]
+    res = du - jnp.einsum("nab,nkb->nka", g, geom.rij)
+    wsum = jnp.sum(w, axis=1)
+    ok = fluid & (wsum > 0)
+    v = -jnp.einsum("nk,nka->na", w, res) / jnp.where(ok, wsum, 1.0)[:, None]
+    return jnp.where(ok[:, None], v, 0.0)
+
+
+def residual_artificial_viscosity(u: Array, idx: Array, geom: PairGeometry, w: Array,
+                                  mask: Array, re: float, c: float, n0: float,
+                                  delta: Array | float, det_min: float, fluid: Array) -> Array:
+    """The seed's artificial viscosity acting on particle-scale motion only (m/s^2), (N, 2).
+
+    a = R^T A(R u): R is :func:`fit_residual` (linear in u), A the seed's
+    :func:`artificial_viscosity` (pairs ``mask``), R^T its transpose (by ``jax.vjp``). So
+    u . a = (R u) . A(R u) <= 0: it only dissipates; sum_i a_i = 0 since R maps a uniform
+    velocity to zero (momentum kept); a linear velocity field feels nothing (free surface
+    included), a smooth one of wavenumber k a drag of order (k re)^4 of the seed's, while
+    particle-scale noise is damped about twice as fast as by the seed's term. Masses are equal, so R^T is the
+    adjoint in the kinetic-energy inner product.
+    """
+    v, transpose = jax.vjp(lambda q: fit_residual(q, idx, geom, w, n0, det_min, fluid), u)
+    f = artificial_viscosity(v, idx, geom, mask, re, c, n0, delta)
+    return transpose(f)[0]
 
 
 def density_rate(u: Array, idx: Array, geom: PairGeometry, re: float) -> Array:

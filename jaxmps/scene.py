@@ -115,7 +115,8 @@ SCHEMA: dict[str, Key] = {
         _k("physics.av_approaching_only", bool, False, "-",
            "apply the artificial viscosity to approaching pairs only"),
         _k("physics.av_form", str, "seed", "-",
-           "'seed': the seed's term on u_ji; 'filtered': on u_ji minus its linear part",
+           "'seed': the seed's term on u_ji; 'filtered': on u_ji minus its linear part; "
+           "'residual': on what the local linear fit leaves of u, symmetrised (R^T A R)",
            choices=AV_FORM),
         _k("physics.av_walls", bool, False, "-",
            "include fluid-wall pairs in the artificial viscosity (acts as strong wall friction)"),

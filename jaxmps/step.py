@@ -233,6 +233,7 @@ class Model:
         lap_w = models.LAPLACIAN[ph.laplacian]
         av_form = models.AV_FORM[ph.av_form]
         fluid = jnp.asarray(self.fluid_np)
+        av_k = models.AVConstants(re_n, c, n0_n, det_min, av_only, fluid)
         moving = self.moving_idx
         paddle = self.paddle
         base = jnp.asarray(self.particles.position[moving], self.dtype) if paddle else None
@@ -251,10 +252,9 @@ class Model:
                                                self.lap_coef_lap)
             # Artificial viscosity: always traced, since delta is a traced parameter.
             w_av = ops.weight(geom, re_n)
-            grad_u = av_form(vel, idx, geom, jnp.where(pairs.fluid_j, w_av, 0.0), n0_n, det_min)
             av_mask = (w_av > 0) & (pairs.has_p_j if av_walls else pairs.fluid_j)
-            acc = acc + ops.artificial_viscosity(vel, idx, geom, av_mask, re_n, c, n0_n,
-                                                 params.delta, av_only, grad_u)
+            acc = acc + av_form(vel, idx, geom, jnp.where(pairs.fluid_j, w_av, 0.0), av_mask,
+                                params.delta, av_k)
             u_star = jnp.where(fluid[:, None], vel + dt * acc, vel)
             # Time from the integer step count: a float32 running sum would drift (~1e-6 s
             # per step, a visible phase error after 10^4 steps).
