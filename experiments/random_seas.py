@@ -14,7 +14,10 @@ Parts (``--part``):
   record of the same components (:func:`jaxmps.irregular.linear_elevation`); the record
   against that theory (Pearson R, RMSE); wave-by-wave heights and crests (zero down-crossing)
   against Rayleigh; and the reflection (Mansard & Funke) on the 3.0 / 3.45 / 4.0 m gauges over
-  the components' band.
+  the components' band. With ``--gains-from NAME [--gains-at X,...]`` the paddle's per-band
+  gains are one step of the laboratory's ratio iteration from the stamped result NAME's band
+  ratios (against the linear record of the same components; the geometric mean over the
+  gauges ``--gains-at``), recorded in the JSON's ``calibration``.
 * ``focused``: the ``focused`` scene (NewWave, linear crest 0.06 m at x = 4 m, t = 20 s): where
   and when the crest is highest over the gauge array (parabolic refinement in x and t) against
   the target, the crest against the target and against the linear theory at the measured focus;
@@ -25,6 +28,7 @@ The simulation writes ``runs/NAME.h5`` (kept: a rerun of the script reuses a com
 scene is the same, and resumes an interrupted one).
 
     python experiments/random_seas.py --part jonswap [--set KEY=VALUE ...] [--name jonswap]
+        [--gains-from jonswap --gains-at 2,3,4]
     python experiments/random_seas.py --part focused [--correct] [--name focused]
     python experiments/random_seas.py --part bichromatic [--name bichromatic]
     python experiments/random_seas.py --part calibrate [--methods ratio,gauss-newton]
@@ -111,7 +115,47 @@ def _bands(tp: float) -> np.ndarray:
     return band_edges(tp)
 
 
+def ratio_step(name: str, xs: list[float]) -> dict:
+    """One step of the laboratory's ratio iteration from a stamped ``jonswap`` result ``name``:
+    the gain of each band (nodes at the band centres) times sqrt(E_theory / E_measured) of that
+    band against the linear record of the same components (``ratio_vs_theory_record``), the
+    ratio a geometric mean over the gauges ``xs`` (m; over an array the partial standing wave
+    of the reflection averages out); the previous gains are that run's ``wave.gain_f`` /
+    ``wave.gain`` at the nodes (1 when it had none). Returns the overrides and the record."""
+    import json
+
+    path = ROOT / "experiments" / "results" / EXPERIMENT / f"{name}.json"
+    prev = json.loads(path.read_text())
+    ratios, edges = [], None
+    for x in xs:
+        gauge = next((g for g in prev["gauges"] if abs(g["x"] - x) < 1e-9), None)
+        if gauge is None:
+            raise SystemExit(f"--gains-at: {x!r} m is not a gauge of {path.name} "
+                             f"(gauges: {[g['x'] for g in prev['gauges']]})")
+        ratios.append(gauge["ratio_vs_theory_record"])
+        edges = np.asarray(gauge["band_edges_hz"])
+    nodes = 0.5 * (edges[1:] + edges[:-1])
+    pv = from_toml(prev["scene"])
+    g0 = irregular.component_gains(nodes, pv["wave.gain_f"], pv["wave.gain"])
+    ratio = np.exp(np.mean(np.log(np.asarray(ratios)), axis=0))
+    gains = g0 / np.sqrt(ratio)
+    return {"overrides": {"wave.gain_f": [round(float(f), 6) for f in nodes],
+                          "wave.gain": [round(float(v), 4) for v in gains]},
+            "record": {"from": path.name, "from_commit": prev["commit"], "gauges_x": list(xs),
+                       "nodes_hz": nodes.tolist(), "previous_gains": g0.tolist(),
+                       "ratio_per_gauge": ratios, "ratio_geometric_mean": ratio.tolist(),
+                       "gains": gains.tolist()}}
+
+
 def jonswap(args, overrides) -> None:
+    calibration = None
+    if args.gains_from:
+        step = ratio_step(args.gains_from, [float(v) for v in args.gains_at.split(",")])
+        clash = sorted(set(step["overrides"]) & set(overrides))
+        if clash:
+            raise SystemExit(f"--gains-from sets {clash}; do not --set them as well")
+        overrides = {**overrides, **step["overrides"]}
+        calibration = step["record"]
     scene = load_scene("jonswap", overrides)
     cfg = scene.compile()
     comp = cfg.wave.components
@@ -205,6 +249,8 @@ def jonswap(args, overrides) -> None:
                                                "reused")},
             "segment_s": SEGMENT_S, "gauges": gauges, "reflection": reflection,
             "acceptance": acceptance}
+    if calibration is not None:
+        data["calibration"] = {**calibration, "method": "one ratio-iteration step"}
     write_result(EXPERIMENT, args.name, data, scene=scene)
     _plot_jonswap(args.name, t, eta, xs, comp, gauges, f_fine, s_fine, reflection, scene)
 
@@ -553,6 +599,11 @@ def main() -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--name", default=None)
     p.add_argument("--correct", action="store_true", help="focused: one correction step")
+    p.add_argument("--gains-from", default=None, metavar="NAME",
+                   help="jonswap: per-band paddle gains by one ratio step from the stamped "
+                        "result NAME's band ratios at --gains-at")
+    p.add_argument("--gains-at", default="3.0", metavar="X[,X...]",
+                   help="jonswap: the gauges (m) whose band ratios --gains-from averages")
     args = p.parse_args()
     args.name = args.name or args.part
     overrides = dict(parse_override(s) for s in args.set)

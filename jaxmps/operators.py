@@ -229,8 +229,8 @@ def residual_artificial_viscosity(u: Array, idx: Array, geom: PairGeometry, w: A
     u . a = (R u) . A(R u) <= 0: it only dissipates; sum_i a_i = 0 since R maps a uniform
     velocity to zero (momentum kept); a linear velocity field feels nothing (free surface
     included), a smooth one of wavenumber k a drag of order (k re)^4 of the seed's, while
-    particle-scale noise is damped about twice as fast as by the seed's term. Masses are equal, so R^T is the
-    adjoint in the kinetic-energy inner product.
+    particle-scale noise is damped about twice as fast as by the seed's term. Masses are
+    equal, so R^T is the adjoint in the kinetic-energy inner product.
     """
     v, transpose = jax.vjp(lambda q: fit_residual(q, idx, geom, w, n0, det_min, fluid), u)
     f = artificial_viscosity(v, idx, geom, mask, re, c, n0, delta)
