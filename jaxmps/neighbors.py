@@ -26,7 +26,35 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 from jax.custom_batching import custom_vmap
-from jax_md import partition, space
+
+
+def _import_partition_and_space():
+    """jax_md.partition and jax_md.space without running jax_md/__init__, which imports every
+    jax-md module (energy, nn, rigid_body: about 5 s of a CLI start on a 2-core CPU) where
+    these two need only jax_md.util and jax_md.dataclasses. A stand-in package object is put
+    in sys.modules while they load and removed after, so a later ``import jax_md`` runs the
+    real __init__ (which finds these submodules already loaded, the same module objects)."""
+    import importlib
+    import importlib.util
+    import sys
+    import types
+
+    names = ("jax_md.partition", "jax_md.space")
+    if "jax_md" in sys.modules:
+        return tuple(importlib.import_module(n) for n in names)
+    spec = importlib.util.find_spec("jax_md")
+    stand_in = types.ModuleType("jax_md")
+    stand_in.__path__ = list(spec.submodule_search_locations)
+    stand_in.__spec__ = spec
+    sys.modules["jax_md"] = stand_in
+    try:
+        return tuple(importlib.import_module(n) for n in names)
+    finally:
+        if sys.modules.get("jax_md") is stand_in:
+            del sys.modules["jax_md"]
+
+
+partition, space = _import_partition_and_space()
 
 __all__ = ["NeighborPlan", "make_plan"]
 

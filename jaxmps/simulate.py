@@ -33,9 +33,9 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax_md import partition
 
 from jaxmps.io import Checkpoint
+from jaxmps.neighbors import partition  # jax_md.partition, loaded without jax_md/__init__
 from jaxmps.pressure import SolverWarning
 from jaxmps.scene import Scene, beach_attributes, from_toml
 from jaxmps.state import Params, State, flatten_state, unflatten_state
