@@ -116,7 +116,9 @@ SCHEMA: dict[str, Key] = {
            "apply the artificial viscosity to approaching pairs only"),
         _k("physics.av_form", str, "seed", "-",
            "'seed': the seed's term on u_ji; 'filtered': on u_ji minus its linear part; "
-           "'residual': on what the local linear fit leaves of u, symmetrised (R^T A R)",
+           "'residual': on what the local linear fit leaves of u, symmetrised (R^T A R; its "
+           "largest damping rate is 1.6 times the seed's, so delta c dt must stay 0.6 times "
+           "the seed's explicit limit)",
            choices=AV_FORM),
         _k("physics.av_walls", bool, False, "-",
            "include fluid-wall pairs in the artificial viscosity (acts as strong wall friction)"),

@@ -97,3 +97,33 @@ def test_noise_is_damped_like_the_seed_and_a_smooth_wave_far_less():
         assert s_noise > 0 and s_wave > 0
         assert r_noise > s_noise  # particle-scale motion: damped at least as by the seed's
         assert r_wave < 0.02 * s_wave  # the smooth wave: fifty times less drag
+
+
+def test_its_largest_damping_rate_is_about_1_6_times_the_seeds():
+    """The explicit step is stable while (largest rate) dt < 2: the residual form's largest
+    rate (power iteration) is 1.6 times the seed's on the regular and on a jittered lattice,
+    so a scene near the seed's limit (the still tank, delta = 0.05, c = 100 m/s, dt = 1 ms:
+    1.7) is beyond the residual form's."""
+    with jax.enable_x64(True):
+        for jitter in (0.0, 0.1):
+            assert 1.4 < _largest_rate_ratio(jitter) < 1.8, jitter
+
+
+def _largest_rate_ratio(jitter: float) -> float:
+    pos, idx, geom, w, fluid = _setup(nx=21, jitter=jitter)
+
+    def seed(u):
+        return -ops.artificial_viscosity(u, idx, geom, w > 0, RE, C, N0, DELTA)
+
+    def residual(u):
+        return -_res_av(u, idx, geom, w, fluid)
+
+    rates = []
+    for op in (jax.jit(seed), jax.jit(residual)):
+        u = jnp.asarray(np.random.default_rng(0).normal(size=pos.shape))
+        for _ in range(200):
+            v = op(u)
+            lam = float(jnp.vdot(u, v) / jnp.vdot(u, u))
+            u = v / jnp.linalg.norm(v)
+        rates.append(lam)
+    return rates[1] / rates[0]
