@@ -368,15 +368,17 @@ def component_gains(f, gain_f, gain) -> np.ndarray:
     return np.interp(f, np.asarray(gain_f, float), np.asarray(gain, float))
 
 
-def ramp(t, ramp_time: float) -> tuple[np.ndarray, np.ndarray]:
-    """The paddle's raised-cosine ramp r(t) (0 -> 1 over ``ramp_time`` s) and dr/dt (1/s),
-    numpy (the traced twin is :func:`jaxmps.wavemaker._ramp`)."""
-    t = np.asarray(t, dtype=float)
+def ramp(t, ramp_time: float, xp=np):
+    """The paddle's raised-cosine ramp r(t) (0 -> 1 over ``ramp_time`` s) and dr/dt (1/s).
+    ``xp`` is the array module: numpy (float64, the default) or jax.numpy (traced, t's dtype;
+    :func:`jaxmps.wavemaker._ramp`), so both evaluate the one formula."""
+    if xp is np:
+        t = np.asarray(t, dtype=float)
     if ramp_time <= 0:
-        return np.ones_like(t), np.zeros_like(t)
-    ph = np.clip(t / ramp_time, 0.0, 1.0)
-    r = 0.5 - 0.5 * np.cos(np.pi * ph)
-    dr = np.where(t < ramp_time, 0.5 * np.pi / ramp_time * np.sin(np.pi * ph), 0.0)
+        return xp.ones_like(t), xp.zeros_like(t)
+    ph = xp.clip(t / ramp_time, 0.0, 1.0)
+    r = 0.5 - 0.5 * xp.cos(xp.pi * ph)
+    dr = xp.where(t < ramp_time, 0.5 * xp.pi / ramp_time * xp.sin(xp.pi * ph), 0.0)
     return r, dr
 
 

@@ -67,13 +67,9 @@ PADDLE_SIGNAL = Registry(
 
 
 def _ramp(t: Array, ramp_time: float) -> tuple[Array, Array]:
-    """Raised-cosine ramp r(t) (0 -> 1 over ramp_time s) and dr/dt (1/s)."""
-    if ramp_time <= 0:
-        return jnp.ones_like(t), jnp.zeros_like(t)
-    ph = jnp.clip(t / ramp_time, 0.0, 1.0)
-    r = 0.5 - 0.5 * jnp.cos(jnp.pi * ph)
-    dr = jnp.where(t < ramp_time, 0.5 * jnp.pi / ramp_time * jnp.sin(jnp.pi * ph), 0.0)
-    return r, dr
+    """Raised-cosine ramp r(t) (0 -> 1 over ramp_time s) and dr/dt (1/s), traced
+    (:func:`jaxmps.irregular.ramp` with jax.numpy)."""
+    return irregular.ramp(t, ramp_time, jnp)
 
 
 @dataclass(frozen=True)
