@@ -94,7 +94,7 @@ class SourceContext(NamedTuple):
 AV_FORM = Registry(
     "physics.av_form",
     "artificial viscosity: fn(velocity (N, 2), idx, geom, w (N, K) of fluid neighbours at "
-    "re_n, mask (N, K) of the pairs it acts on, delta, c: AVConstants) -> acceleration "
+    "re_n, mask (N, K) of the pairs it acts on, delta, k: AVConstants) -> acceleration "
     "(N, 2) m/s^2")
 
 
@@ -109,6 +109,8 @@ class AVConstants(NamedTuple):
     det_min: float
     approaching_only: bool
     fluid: Array
+
+
 WARM_START = Registry(
     "solver.warm_start",
     "CG initial guess: fn(pressure (N,), pressure_prev (N,)) -> guess (N,)")

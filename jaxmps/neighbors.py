@@ -30,10 +30,11 @@ from jax.custom_batching import custom_vmap
 
 def _import_partition_and_space():
     """jax_md.partition and jax_md.space without running jax_md/__init__, which imports every
-    jax-md module (energy, nn, rigid_body: about 5 s of a CLI start on a 2-core CPU) where
-    these two need only jax_md.util and jax_md.dataclasses. A stand-in package object is put
-    in sys.modules while they load and removed after, so a later ``import jax_md`` runs the
-    real __init__ (which finds these submodules already loaded, the same module objects)."""
+    jax-md module (energy, nn, rigid_body: 11 s of every start on this 2-core CPU, beside one
+    other job) where these two need only jax_md.util and jax_md.dataclasses. A stand-in
+    package object is put in sys.modules while they load and removed after, so a later
+    ``import jax_md`` runs the real __init__ (which finds these submodules already loaded,
+    the same module objects)."""
     import importlib
     import importlib.util
     import sys

@@ -206,8 +206,8 @@ def fit_residual(u: Array, idx: Array, geom: PairGeometry, w: Array, n0: float,
     v_i = -(1/W_i) sum_j w_ij (u_j - u_i - G_i r_ij), W_i = sum_j w_ij, with G the corrected
     velocity gradient (:func:`velocity_gradient`) of the same weights ``w`` (N, K), which
     should be zero for non-fluid neighbours. Zero for any linear field wherever the corrective
-    matrix is regular (free surface included); order (k re)^2 u for a smooth field of
-    wavenumber k; about u_i - <u>_i for particle-scale noise. Zero for non-``fluid`` (N,)
+    matrix is regular (free surface included); small for a smooth field; about
+    u_i - <u>_i for particle-scale noise. Zero for non-``fluid`` (N,)
     particles and for particles with no weighted neighbour. Linear in ``u``.
     """
     g = velocity_gradient(u, idx, geom, w, n0, det_min)
@@ -228,8 +228,9 @@ def residual_artificial_viscosity(u: Array, idx: Array, geom: PairGeometry, w: A
     :func:`artificial_viscosity` (pairs ``mask``), R^T its transpose (by ``jax.vjp``). So
     u . a = (R u) . A(R u) <= 0: it only dissipates; sum_i a_i = 0 since R maps a uniform
     velocity to zero (momentum kept); a linear velocity field feels nothing (free surface
-    included), a smooth one of wavenumber k a drag of order (k re)^4 of the seed's, while
-    particle-scale noise is damped about twice as fast as by the seed's term. Masses are
+    included) and a smooth one far less than the seed's term (a potential-flow wave 20
+    spacings long: under 1/50), while particle-scale noise is damped at least as fast; the
+    largest damping rate is 1.6 times the seed's (``tests/test_residual_av.py``). Masses are
     equal, so R^T is the adjoint in the kinetic-energy inner product.
     """
     v, transpose = jax.vjp(lambda q: fit_residual(q, idx, geom, w, n0, det_min, fluid), u)
