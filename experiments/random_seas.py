@@ -57,7 +57,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import ROOT, save_figure, write_result  # noqa: E402
+from _common import ROOT, result_path, save_figure, write_result  # noqa: E402
 
 from jaxmps import irregular, spectral  # noqa: E402
 from jaxmps.metrics import pearson_r, rmse  # noqa: E402
@@ -124,7 +124,9 @@ def ratio_step(name: str, xs: list[float]) -> dict:
     ``wave.gain`` at the nodes (1 when it had none). Returns the overrides and the record."""
     import json
 
-    path = ROOT / "experiments" / "results" / EXPERIMENT / f"{name}.json"
+    path = result_path(EXPERIMENT, name)
+    if not path.exists():
+        raise SystemExit(f"--gains-from: {name!r} has no result {path.name} in {path.parent}")
     prev = json.loads(path.read_text())
     ratios, edges = [], None
     for x in xs:

@@ -1,7 +1,7 @@
 """Start-up: importing jaxmps loads only the jax-md modules it uses (partition, space and
-their helpers), not jax_md/__init__'s every module (about 5 s of each CLI start, notebook
-kernel and subprocess here); a later ``import jax_md`` still gives the whole package, with
-the same partition module jaxmps holds."""
+their helpers), not jax_md/__init__'s every module (11 s of each CLI start, notebook
+kernel and subprocess here, beside one other job); a later ``import jax_md`` still gives the
+whole package, with the same partition module jaxmps holds."""
 
 import subprocess
 import sys
