@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from jaxmps import load_scene
-from jaxmps.rollout import make_rollout, rollout
+from jaxmps.rollout import make_rollout, rollout, size_capacity
 from jaxmps.simulate import Runner
 from jaxmps.step import default_params, make_model
 
@@ -20,6 +20,14 @@ SMALL_FLUME = {
     "gauges.x": [0.6, 1.2], "gauges.interval": 0.01, "particles.spacing": 0.03,
     "time.dt": 0.002, "output.frame_interval": 0.0,
 }
+SHORT = {**SMALL_FLUME, "time.duration": 0.1}
+
+
+def _short_capacity() -> int:
+    """The neighbour capacity of the 0.1 s flume's rollouts: one sizing rollout per process
+    (size_capacity caches it), shared by the tests below, whose settings leave the forward
+    run as it is."""
+    return size_capacity(load_scene(SEED, SHORT))
 
 
 @pytest.mark.slow
@@ -92,9 +100,9 @@ def test_gradients_match_central_differences_float64():
 
 @pytest.mark.slow
 def test_vmap_over_params_equals_single_runs():
-    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.1})
+    scene = load_scene(SEED, SHORT)
     p0 = default_params(scene)
-    capacity = Runner(scene).run(p0).capacity + 8
+    capacity = _short_capacity()
     run = make_rollout(scene, capacity)
     gains = jnp.asarray([0.8, 1.0, 1.2], jnp.float32)
     batch = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, gains.shape), p0)
@@ -112,9 +120,9 @@ def test_vmap_over_params_equals_single_runs():
 def test_checkpoint_plans_and_truncation_keep_the_forward_and_the_first_block_gradient():
     # 0.1 s: 10 samples, two blocks of 5 for the truncation (the plans' programs compile
     # four times; the horizon is short to keep that affordable).
-    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.1})
+    scene = load_scene(SEED, SHORT)
     p0 = default_params(scene)
-    capacity = Runner(scene).run(p0).capacity + 8
+    capacity = _short_capacity()
     exact = make_rollout(scene, capacity)
     eta = np.asarray(jax.jit(exact)(p0))
 
@@ -149,10 +157,9 @@ def test_jacfwd_equals_grad(truncate):
     # The adjoint CG at the forward tolerance, as forward mode's tangent solve runs, so both
     # modes differentiate the same program (the default adjoint tolerance, 10x cg_tol, moves
     # this float32 gradient by about 1e-3; float64, 100 steps: 1e-4, README).
-    scene = load_scene(SEED, {**SMALL_FLUME, "time.duration": 0.1,
-                                   "solver.adjoint_tol": 1e-5})
+    scene = load_scene(SEED, {**SHORT, "solver.adjoint_tol": 1e-5})
     p0 = default_params(scene)
-    run = make_rollout(scene, Runner(scene).run(p0).capacity + 8, truncate_samples=truncate)
+    run = make_rollout(scene, _short_capacity(), truncate_samples=truncate)
 
     def loss(p):
         return jnp.sum(run(p) ** 2) * 1e6
