@@ -7,6 +7,8 @@ time per test file.
 The stamp's scene is the main job's (``default``): the suite runs many. The suite's time
 depends on the machine's load: run it with nothing else running and say so.
 The JSON records the load average at the start and at the end (1 minute, from os.getloadavg).
+A run with a failing test writes ``NAME_failed.json`` (and prints pytest's last lines), so it
+never replaces a passing run's result; the exit status is pytest's.
 
     python experiments/suite_time.py [--name NAME] [--fast] [--top 30]
 """
@@ -65,6 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     load1 = os.getloadavg()[0]
     out = parse(done.stdout)
+    if done.returncode != 0:  # a failed suite's time is kept apart, never over a passing one
+        print(done.stdout[-4000:] + done.stderr[-2000:], file=sys.stderr)
+        name = f"{name}_failed"
     slowest = sorted(out["per_test"].items(), key=lambda kv: -kv[1])[: args.top]
     files = sorted(out["per_file"].items(), key=lambda kv: -kv[1])
     write_result("suite_time", name, {
