@@ -169,6 +169,7 @@ class GeometryConfig:
     dam_width: float | None = None  # m
     jitter: float = 0.0  # m, half-width of the fluid's uniform initial offsets
     seed: int = 0  # seed of the offsets
+    settle: float = 0.0  # s of still-water settling that place the initial particles
     bed: tuple[tuple[float, float], ...] = ()  # m, flume.bed
     bodies: tuple[BodyConfig, ...] = ()  # [[bodies]]
 
@@ -359,6 +360,7 @@ def compile_scene(scene: Scene) -> Config:
         depth=round(depth / l0) * l0, nominal_length=length, nominal_depth=depth,
         dam_width=v["dam.width"] if t == "dam_break" else None,
         jitter=v["particles.jitter"] * l0, seed=v["particles.seed"],
+        settle=v["particles.settle"],
         bed=(tuple((float(x), float(z)) for x, z in v["flume.bed"]) if t == "flume" else ()),
         bodies=tuple(BodyConfig(name=b["name"], points=tuple((float(x), float(z))
                                                              for x, z in b["points"]))

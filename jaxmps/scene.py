@@ -103,6 +103,11 @@ SCHEMA: dict[str, Key] = {
            "[-jitter, jitter] l0 per component (0: the regular lattice)", 0.0, 0.25),
         _k("particles.seed", int, 0, "-", "seed of particles.jitter's random offsets", 0,
            2**31 - 1),
+        _k("particles.settle", float, 0.0, "s",
+           "still-water settling before t = 0: the particles (the paddle signal at stroke gain 0) "
+           "run this long from the lattice, and their positions, at rest, are the initial "
+           "state (0: the lattice itself); derivatives do not flow through it", 0.0, 600.0,
+           types=("tank", "flume")),
         # physics
         _k("physics.rho", float, 1000.0, "kg/m^3", "fluid density", 1.0, 1e5),
         _k("physics.g", float, 9.807, "m/s^2", "gravity (acts along -z)", 0.0, 100.0),

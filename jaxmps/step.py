@@ -554,6 +554,11 @@ def make_model(scene: Scene) -> Model:
     particles = Particles(position=particles.position, kind=particles.kind, l0=l0,
                           length=particles.length, bounds=bounds, panels=particles.panels,
                           wall_panels=particles.wall_panels)
+    if cfg.geometry.settle > 0.0:
+        particles = _settled_particles(
+            Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
+                  n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
+                  lap_coef_lap=kl.lap_coef / l0**2, paddle=paddle))
     if paddle is not None and paddle.absorption is not None:
         # The absorption gauge's reading at rest, computed as the step computes it, from the
         # particles the paddle's travel decided; the paddle is made again with it.
@@ -566,6 +571,39 @@ def make_model(scene: Scene) -> Model:
     return Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
                  n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count, lap_coef_lap=kl.lap_coef / l0**2,
                  paddle=paddle)
+
+
+def _settled_particles(model: Model) -> Particles:
+    """``model``'s particles with the fluid where ``particles.settle`` seconds of still water
+    put it: the scene's step from the lattice at rest, the paddle at rest (stroke gain 0: every
+    paddle signal scales with it), the default delta. Walls, the paddle and bodies keep their
+    lattice positions; the initial state then starts these positions at rest. A host-side
+    computation at model construction (numpy out): no derivative flows through it.
+
+    Raises ValueError, naming the key, when the settling water overflows the neighbour list
+    or loses a particle."""
+    from jaxmps.trajectory import trajectory
+
+    params = default_params(model.scene, model.dtype)
+    params = params.replace(stroke_gain=jnp.zeros_like(params.stroke_gain))
+    steps = int(round(model.config.geometry.settle / model.dt))
+    state = model.initial_state(params)
+    nbrs = model.plan.allocate(state.position)
+    run = jax.jit(trajectory(model.make_step(), lambda s: (), steps, 1))
+    (state, nbrs), (_, d) = run((state, nbrs), params)
+    settle = model.config.geometry.settle
+    if bool(nbrs.did_buffer_overflow):
+        raise ValueError(f"particles.settle: {settle!r} s: the settling water overflowed the "
+                         "neighbour list; raise solver.capacity_multiplier")
+    if int(np.max(np.asarray(d.n_bad))) > 0:
+        raise ValueError(f"particles.settle: {settle!r} s: particles left the domain or went "
+                         "non-finite while the water settled")
+    fluid = model.fluid_np
+    position = np.array(model.particles.position, copy=True)
+    position[fluid] = np.asarray(state.position, np.float64)[fluid]
+    p = model.particles
+    return Particles(position=position, kind=p.kind, l0=p.l0, length=p.length, bounds=p.bounds,
+                     panels=p.panels, wall_panels=p.wall_panels)
 
 
 _MODELS: OrderedDict[str, Model] = OrderedDict()
