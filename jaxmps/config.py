@@ -360,7 +360,7 @@ def compile_scene(scene: Scene) -> Config:
         depth=round(depth / l0) * l0, nominal_length=length, nominal_depth=depth,
         dam_width=v["dam.width"] if t == "dam_break" else None,
         jitter=v["particles.jitter"] * l0, seed=v["particles.seed"],
-        settle=v.get("particles.settle", 0.0),  # not a dam-break key
+        settle=v["particles.settle"] if t != "dam_break" else 0.0,
         bed=(tuple((float(x), float(z)) for x, z in v["flume.bed"]) if t == "flume" else ()),
         bodies=tuple(BodyConfig(name=b["name"], points=tuple((float(x), float(z))
                                                              for x, z in b["points"]))

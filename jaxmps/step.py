@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 import jax
@@ -554,23 +554,22 @@ def make_model(scene: Scene) -> Model:
     particles = Particles(position=particles.position, kind=particles.kind, l0=l0,
                           length=particles.length, bounds=bounds, panels=particles.panels,
                           wall_panels=particles.wall_panels)
+    model = Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
+                  n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count, lap_coef_lap=kl.lap_coef / l0**2,
+                  paddle=paddle)
     if cfg.geometry.settle > 0.0:
-        particles = _settled_particles(
-            Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
-                  n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count,
-                  lap_coef_lap=kl.lap_coef / l0**2, paddle=paddle))
+        model = replace(model, particles=_settled_particles(model))
     if paddle is not None and paddle.absorption is not None:
         # The absorption gauge's reading at rest, computed as the step computes it, from the
         # particles the paddle's travel decided; the paddle is made again with it.
-        fluid = particles.kind == Kind.FLUID
-        raw0 = gauges_mod.column_mass(jnp.asarray(particles.position, dtype),
+        fluid = model.particles.kind == Kind.FLUID
+        raw0 = gauges_mod.column_mass(jnp.asarray(model.particles.position, dtype),
                                       jnp.asarray(fluid), jnp.asarray([paddle.absorption.x],
                                                                       dtype),
                                       l0, paddle.absorption.width)[0]
-        paddle = make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt, reading0=float(raw0))
-    return Model(scene=scene, config=cfg, particles=particles, plan=plan, dtype=dtype,
-                 n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count, lap_coef_lap=kl.lap_coef / l0**2,
-                 paddle=paddle)
+        model = replace(model, paddle=make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt,
+                                                  reading0=float(raw0)))
+    return model
 
 
 def _settled_particles(model: Model) -> Particles:
