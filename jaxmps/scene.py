@@ -647,6 +647,9 @@ class Scene:
 
     values: Mapping[str, Any] = field(repr=False)
     warnings: tuple[str, ...] = ()
+    #: keys whose value ``resolve`` derived (given as 0, or absent) rather than read: what
+    #: :meth:`replace` derives again from the new values instead of keeping.
+    derived: frozenset[str] = field(default=frozenset(), repr=False, compare=False)
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -706,11 +709,18 @@ class Scene:
         return self["dam.height"]
 
     def replace(self, **overrides: Any) -> Scene:
-        """A new validated scene with dotted-key overrides (use ``__`` for ``.`` in names)."""
+        """A new validated scene with dotted-key overrides (use ``__`` for ``.`` in names).
+
+        The same scene as resolving this one's given values with the overrides: a value this
+        scene derived (``derived``: the absorber's length from the wavelength, the neighbour
+        skin from the time step, a sea's band and repeat period, a beach's bed, ...) is derived
+        again from the new values unless the overrides set it. A scene read back from a stored
+        TOML has no derived keys: every value in it counts as given."""
         flat = {k.replace("__", "."): v for k, v in overrides.items()}
-        base = dict(self.values)
-        if base.get("beach.slope", 0.0) > 0.0 and "flume.bed" not in flat:
-            base.pop("flume.bed")  # derived from the beach keys: derived again
+        base = {k: v for k, v in self.values.items() if k not in self.derived or k in flat}
+        for k in self.derived - set(flat):
+            if not isinstance(SCHEMA[k].default, list):  # flume.bed: absent, so derived
+                base[k] = 0.0  # every other derived key is derived from 0
         return resolve({**base, **flat})
 
     def to_toml(self, units: bool = False) -> str:
@@ -952,10 +962,12 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         u_ref, _ = velocity_scale(out)
         out["solver.skin"] = round(max(0.3, 3.0 * u_ref * out["time.dt"]
                                        / out["particles.spacing"]), 3)
+        derived.add("solver.skin")
     if out["solver.adjoint_tol"] == 0.0:
         # A gradient's accuracy follows the forward solve's: 10x looser costs 1e-3 of a
         # float32 gradient and saves 16 % of its time (experiments/grad_cost.py --adjoint).
         out["solver.adjoint_tol"] = min(10.0 * out["solver.cg_tol"], 0.1)
+        derived.add("solver.adjoint_tol")
     warnings: list[str] = _body_warnings(out)
     if scene_type == "flume":
         warnings += (_solitary_warnings(out) if out["wavemaker.signal"] == SOLITARY
@@ -1012,7 +1024,7 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         if abs(rows - round(rows)) > 1e-3 * max(rows, 1.0):  # over 0.1 % off
             warnings.append(f"{key}: {out[key]!r} m is not a whole number of spacings; the "
                             f"simulated value is {round(rows) * out['particles.spacing']:.6g} m")
-    return Scene(out, tuple(warnings))
+    return Scene(out, tuple(warnings), frozenset(derived))
 
 
 def _simulated_depth(v: Mapping[str, Any]) -> float:
@@ -1469,6 +1481,9 @@ def _resolve_signal(out: dict[str, Any], derived: set[str]):
                                                           out["wave.tp"], out["wave.gamma"])
         except ValueError as err:
             raise SceneError(str(err)) from None
+        for key in ("wave.hm0", "wave.tp"):  # a CSV spectrum's own, when given as 0
+            if out[key] <= 0.0:
+                derived.add(key)
         out["wave.hm0"], out["wave.tp"] = round(hm0, 6), round(tp, 6)
         lo, hi = irregular.band_of(spectrum, tp)
         for key, val in (("wave.f_min", lo), ("wave.f_max", hi)):

@@ -59,12 +59,20 @@ def test_the_beach_scene_derives_the_bp04_set_up():
     assert wave.elevation(a["benchmark_crest_x"], a["benchmark_t0"]) == pytest.approx(H)
     # the wave's back (1 % of H) is clear of the paddle's final position at that instant
     assert a["benchmark_crest_x"] - wave.half_length > wave.stroke
-    # the stored TOML reads back to the same scene; a new depth derives a new bed
+    # the stored TOML reads back to the same scene; a new depth derives a new toe, top and bed
+    # (the BP04 placement of the deeper wave), as loading the scene at that depth does
     assert from_toml(s.to_toml()).values == s.values
     deeper = s.replace(flume__depth=0.22)
-    assert deeper["flume.bed"][1][0] == s["beach.toe"]
+    assert dict(deeper.values) == dict(load_scene("beach", {"flume.depth": 0.22}).values)
+    wave22 = Solitary(H, 0.22, g=s["physics.g"])
+    assert deeper["beach.toe"] == pytest.approx(
+        wave22.stroke + wave22.half_length + l0 + bp04_offset(H, 0.22), abs=1e-4)
+    assert deeper["flume.bed"][1][0] == deeper["beach.toe"]
     assert beach_attributes(deeper.values)["shoreline_x"] == pytest.approx(
-        s["beach.toe"] + cot * 0.22)
+        deeper["beach.toe"] + cot * 0.22)
+    # a toe the scene was given stays where it was
+    given = load_scene("beach", {"beach.toe": s["beach.toe"]}).replace(flume__depth=0.22)
+    assert given["flume.bed"][1][0] == s["beach.toe"]
 
 
 def test_the_beach_run_writes_its_benchmark_attributes_and_the_runup(tmp_path):

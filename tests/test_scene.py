@@ -62,6 +62,52 @@ def test_skin_is_derived_from_the_time_step_unless_given():
     assert from_toml(s.to_toml())["solver.skin"] == s["solver.skin"]
 
 
+def test_replace_derives_again_what_the_scene_derived():
+    # Scene.replace is resolve of the scene's given values with the overrides: a derived value
+    # follows the new values (as load_scene with the same overrides gives), a given one stays.
+    s = load_scene("stokes2")
+    assert {"absorber.length", "solver.skin", "solver.adjoint_tol"} <= s.derived
+    for over in ({"time__dt": 0.004, "particles__spacing": 0.025}, {"wave__period": 2.5},
+                 {"solver__cg_tol": 1e-8}, {"flume__depth": 0.5}):
+        flat = {k.replace("__", "."): v for k, v in over.items()}
+        assert dict(s.replace(**over).values) == dict(load_scene("stokes2", flat).values), over
+    longer = s.replace(wave__period=2.5)
+    assert longer["absorber.length"] > s["absorber.length"] + 0.5  # one new wavelength
+    assert s.replace(time__dt=0.0025)["solver.skin"] > s["solver.skin"]
+    # A value the overrides set is kept, and so is one the scene was given.
+    assert s.replace(time__dt=0.0025, solver__skin=0.3)["solver.skin"] == 0.3
+    given = load_scene("stokes2", {"absorber.length": 3.0})
+    assert "absorber.length" not in given.derived
+    assert given.replace(wave__period=2.5)["absorber.length"] == 3.0
+    # A sea's band and repeat period are derived again too: a longer record of a scene whose
+    # repeat period was derived from its duration gets a longer one, not a refusal.
+    sea = load_scene("jonswap", {"wave.repeat_period": 0.0, "time.duration": 40.0})
+    assert {"wave.f_min", "wave.f_max", "wave.repeat_period"} <= sea.derived
+    assert sea.replace(time__duration=80.0)["wave.repeat_period"] == load_scene(
+        "jonswap", {"wave.repeat_period": 0.0, "time.duration": 80.0})["wave.repeat_period"]
+    assert sea.replace(wave__seed=2)["wave.f_max"] == sea["wave.f_max"]
+    # Read back from a stored TOML every value counts as given (a run's scene, --resume).
+    back = from_toml(s.to_toml())
+    assert back.derived == frozenset()
+    assert back.replace(wave__period=2.5)["absorber.length"] == s["absorber.length"]
+
+
+def test_replace_rescales_a_new_spectrum_file_to_its_own_hm0(tmp_path):
+    import numpy as np
+
+    f = np.linspace(0.2, 1.5, 60)
+    for name, scale in (("a.csv", 1.0), ("b.csv", 1.44)):
+        rows = np.column_stack([f, scale * 0.002 * np.exp(-((f - 0.5) / 0.1) ** 2)])
+        np.savetxt(tmp_path / name, rows, delimiter=",", header="f,S", comments="")
+    over = {"wave.hm0": 0.0, "wave.tp": 0.0, "wave.repeat_period": 0.0}
+    a = load_scene("jonswap", {**over, "wave.spectrum": str(tmp_path / "a.csv")})
+    assert {"wave.hm0", "wave.tp"} <= a.derived
+    b = a.replace(wave__spectrum=str(tmp_path / "b.csv"))
+    assert b["wave.hm0"] == pytest.approx(1.2 * a["wave.hm0"], rel=1e-4)  # 1.44x the variance
+    assert dict(b.values) == dict(load_scene(
+        "jonswap", {**over, "wave.spectrum": str(tmp_path / "b.csv")}).values)
+
+
 @pytest.mark.parametrize("over, needle", [
     ({"tank.lenght": 1.0}, "did you mean 'tank.length'"),
     ({"wave.height": 0.1}, "wave.height: not a key of a 'tank' scene"),
