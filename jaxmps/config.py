@@ -62,6 +62,7 @@ class PhysicsConfig:
     source_radius: str  # 're_n' or 're_lap'
     # model choices (names of the registries in jaxmps.models)
     gradient_reference: str
+    reference_scale: float  # -, P^_i -> P_i - s (P_i - P^_i)
     gradient_form: str
     surface_test: str
     surface_bc: str
@@ -328,6 +329,7 @@ def compile_scene(scene: Scene) -> Config:
         re_n_l0=v["physics.re_n"], re_lap_l0=v["physics.re_lap"],
         source_radius=v["physics.source_radius"],
         gradient_reference=v["physics.gradient_reference"],
+        reference_scale=v["physics.reference_scale"],
         gradient_form=v["physics.gradient_form"], surface_bc=v["physics.surface_bc"],
         surface_test=v["physics.surface_test"], ppe_source=v["physics.ppe_source"],
         laplacian=v["physics.laplacian"], av_form=v["physics.av_form"],

@@ -171,6 +171,9 @@ SCHEMA: dict[str, Key] = {
            "reference pressure of the gradient: 'min' (the seed's P^), 'self' (P_i) or "
            "'min_piezometric' (P_i less the neighbourhood's drop in P + rho g z)",
            choices=GRADIENT_REFERENCE),
+        _k("physics.reference_scale", float, 1.0, "-",
+           "scale s of the gradient reference's offset: P^_i -> P_i - s (P_i - P^_i) (1: the "
+           "reference as it is; 0: P_i, no repulsion)", 0.0, 4.0),
         _k("physics.gradient_form", str, "seed", "-",
            "pressure-gradient form: 'seed' (C_i^-1 (1/n0) sum (P_j - P^_i) ...) or 'cmps' "
            "(Khayyer-Gotoh 2008, (d/n0) sum (P_i + P_j - P^_i - P^_j) ...)",

@@ -19,7 +19,8 @@ Sub-steps of one step k -> k+1 (time t -> t + dt), each a small pure function ma
     ``physics.surface_bc``) by
     warm-started (``solver.warm_start``) Jacobi CG; optional clamp of P < 0;
  6. ``correction``: the gradient (``physics.gradient_form``) with the reference
-    ``physics.gradient_reference`` at r*; u, r corrected;
+    ``physics.gradient_reference`` (its offset scaled by ``physics.reference_scale``) at r*;
+    u, r corrected;
  7. ``boundaries``: a fluid particle behind the paddle's face is put back on it
     (``Paddle.keep_in_front``); the absorber on fluid velocities;
  7b. ``stabiliser`` (optional, ``physics.stabiliser``; :mod:`jaxmps.stabilise`): DS or particle
@@ -371,6 +372,7 @@ class Model:
         ph = self.config.physics
         dt, rho, g = self.dt, ph.rho, ph.g
         reference = models.GRADIENT_REFERENCE[ph.gradient_reference]
+        scale = ph.reference_scale
         gradient = models.GRADIENT_FORM[ph.gradient_form]
         fluid = jnp.asarray(self.fluid_np)
         n0_n = self.n0_n
@@ -379,6 +381,8 @@ class Model:
                        geom_s: ops.PairGeometry, w_n: Array):
             w_g = jnp.where(pairs.has_p_j, w_n, 0.0)
             p_hat = reference(p, r_star, pairs.idx, w_g, rho * g)
+            if scale != 1.0:  # physics.reference_scale (1: not traced, the seed's graph)
+                p_hat = p - scale * (p - p_hat)
             grad = gradient(p, p_hat, pairs.idx, geom_s, w_g, n0_n, ph.gradient_correction,
                             ph.det_min)
             u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
