@@ -22,9 +22,15 @@ least-squares amplitude of the mode's velocity shape, so particle noise does not
 its decay rate, and the kinetic energy outside the mode, all in units of the wave energy set
 at t = 0 (E0, J/m). Run the same tank with ``--height`` near zero (e.g. 0.0012) for the still
 water's own budget: a term's work over the wave's is the still water's part plus the wave's.
+Each term's work is also split by layer (the flagged surface particles, the fluid with a
+flagged neighbour within re_n, the rest), with the number of flag changes per second;
+``--surface frozen`` keeps the settled tank's flags in every step (a Lagrangian surface, no
+flag changes) and ``--surface kept`` adds them to the test's, to ask whether the surface
+set's changes are what the wave loses to.
 
     python experiments/energy_budget.py --height 0.12 [--set physics.delta=0 ...]
-        [--name NAME] [--settle 3] [--duration 12]
+        [--name NAME] [--settle 3] [--duration 12] [--surface test|frozen|kept]
+        [--reference-scale 1]
 
 Defaults: the harness's ``standing_coarse`` tank (l0 = 0.032 m, dt = 2 ms, c = 50 m/s, delta
 0.005, h = 0.64 m, L = 2.24 m). Writes ``experiments/results/energy_budget/NAME.json``.
@@ -53,13 +59,22 @@ from jaxmps.step import Pairs, default_params, make_model  # noqa: E402
 from jaxmps.trajectory import trajectory  # noqa: E402
 
 TERMS = ("av", "p_reference", "p_consistent", "stabiliser", "gravity")
+LAYERS = ("surface", "near_surface", "interior")
 COARSE = {"particles.spacing": 0.032, "time.dt": 0.002}
 
 
-def budget_step(model, params):
-    """step((state, nbrs), _) -> ((state, nbrs), (works (5,) J/m, kinetic J/m, mode amplitude
-    of the velocity, unit-amplitude mode's sum phi^2)), the model's step order without its
-    diagnostics (no collision guard, no paddle, no absorber: a closed tank)."""
+def budget_step(model, params, surface0=None, mode="test", reference_scale=1.0):
+    """step((state, nbrs, surface^{k-1}), _) -> ((state, nbrs, surface^k), (works (5, 3) J/m
+    by term and layer, kinetic J/m, u, r, flag changes)), the model's step order without its
+    diagnostics (no collision guard, no paddle, no absorber: a closed tank).
+
+    Layers (per step, from the flags at r*): 0 the flagged surface particles, 1 the fluid
+    particles with a flagged neighbour within re_n, 2 the rest of the fluid. ``mode``: "test"
+    the surface test's flags (the model's step); "frozen" the flags ``surface0`` (N,) in every
+    step (a Lagrangian surface: no flag changes); "kept" the test's flags and ``surface0``'s
+    (no particle of the settled surface leaves the Dirichlet set). ``reference_scale`` s
+    scales the reference's offset: P^_i -> P_i - s (P_i - P^_i), on top of the scene's
+    ``physics.reference_scale`` (1: the model's gradient)."""
     cfg = model.config
     ph = cfg.physics
     if ph.collision or model.paddle is not None or cfg.absorber is not None:
@@ -75,7 +90,7 @@ def budget_step(model, params):
     gvec = jnp.asarray([0.0, -g], model.dtype)
 
     def step(carry, _):
-        state, nbrs = carry
+        state, nbrs, prev_surface = carry
         speed = jnp.sqrt(jnp.sum(state.velocity ** 2, axis=1))
         vmax = jax.lax.stop_gradient(jnp.max(jnp.where(fluid, speed, 0.0)))
         nbrs, _ = model.plan.update(state.position, nbrs, vmax + g * dt, dt)
@@ -85,9 +100,19 @@ def budget_step(model, params):
                       fluid_j=ops.gather(fluid, idx, fill=False))
         pr = predictor(state, params, pairs)
         geom_s, w_n, surface, n_star = free_surface(pr.r_star, idx)
+        if mode == "frozen":
+            surface = surface0
+        elif mode == "kept":
+            surface = surface | surface0
+        changes = jnp.sum(fluid & (surface != prev_surface))
+        near = jnp.any(ops.gather(surface, idx, fill=False) & (w_n > 0), axis=1) & ~surface
+        layers = jnp.stack([surface & fluid, near & fluid, ~surface & ~near & fluid], axis=1)
         p, _ = pressure_solve(state, pairs, geom_s, surface, n_star, pr.n_k, pr.u_star)
         w_g = jnp.where(pairs.has_p_j, w_n, 0.0)
         p_hat = reference(p, pr.r_star, idx, w_g, rho * g)
+        scale = reference_scale * ph.reference_scale
+        if scale != 1.0:
+            p_hat = p - scale * (p - p_hat)
         full = gradient(p, p_hat, idx, geom_s, w_g, model.n0_n, ph.gradient_correction,
                         ph.det_min)
         consistent = gradient(p, p, idx, geom_s, w_g, model.n0_n, ph.gradient_correction,
@@ -104,7 +129,8 @@ def budget_step(model, params):
         mid = 0.5 * (state.velocity + u_new)
 
         def work(du):
-            return mass * jnp.sum(jnp.where(fluid[:, None], du * mid, 0.0))
+            per = mass * jnp.sum(du * mid, axis=1)
+            return jnp.sum(jnp.where(layers, per[:, None], 0.0), axis=0)
 
         works = jnp.stack([work(du_av), work(du_ref), work(du_con), work(u_new - u_corr),
                            work(du_grav)])
@@ -112,7 +138,7 @@ def budget_step(model, params):
         new = state.replace(position=r_new, velocity=u_new, pressure=p,
                             pressure_prev=state.pressure, n_prev=n_kept, time=pr.t1,
                             step=state.step + 1)
-        return (new, nbrs), (works, kinetic, u_new, r_new)
+        return (new, nbrs, surface), (works, kinetic, u_new, r_new, changes)
 
     return step
 
@@ -124,6 +150,12 @@ def main() -> None:
     ap.add_argument("--settle", type=float, default=3.0, help="still water first (s)")
     ap.add_argument("--duration", type=float, default=12.0)
     ap.add_argument("--name", default=None)
+    ap.add_argument("--surface", choices=("test", "frozen", "kept"), default="test",
+                    help="the surface flags: the test's (the model), the settled tank's in "
+                         "every step, or both")
+    ap.add_argument("--reference-scale", type=float, default=1.0,
+                    help="scale of the gradient reference's offset P_i - P^_i, times the scene's "
+                         "physics.reference_scale (1: the model)")
     args = ap.parse_args()
     over = dict(BASE)
     over.update(COARSE)
@@ -154,21 +186,25 @@ def main() -> None:
     mass = scene["physics.rho"] * model.particles.l0 ** 2
     e0 = 0.5 * mass * float(np.sum(vel[fl] ** 2))  # J/m: the wave energy set, all kinetic
     fluid = jnp.asarray(fl)
-    step = budget_step(model, params)
+    free_surface = model.make_free_surface()
+    surface0 = free_surface(state.position, nbrs.idx)[2]
+    step = budget_step(model, params, surface0, args.surface, args.reference_scale)
 
     def reduced(carry, x):
-        carry, (works, kinetic, u, r) = step(carry, x)
+        carry, (works, kinetic, u, r, changes) = step(carry, x)
         phi = jnp.stack([-jnp.cosh(k * r[:, 1]) * jnp.sin(k * r[:, 0]),
                          jnp.sinh(k * r[:, 1]) * jnp.cos(k * r[:, 0])], axis=1)
         phi = jnp.where(fluid[:, None], phi, 0.0)
         b = jnp.sum(u * phi) / jnp.sum(phi * phi)
         mode_ke = 0.5 * mass * b * b * jnp.sum(phi * phi)
-        return carry, (works, kinetic, mode_ke, b)
+        return carry, (works, kinetic, mode_ke, b, changes)
 
     n = int(round(args.duration / model.dt))
     t0 = time.perf_counter()
-    (_, nbrs), out = jax.jit(lambda c: jax.lax.scan(reduced, c, None, length=n))((state, nbrs))
-    works, kinetic, mode_ke, b = (np.asarray(o, np.float64) for o in out)
+    (_, nbrs, _), out = jax.jit(lambda c: jax.lax.scan(reduced, c, None, length=n))(
+        (state, nbrs, surface0))
+    works_layer, kinetic, mode_ke, b, changes = (np.asarray(o, np.float64) for o in out)
+    works = works_layer.sum(axis=2)
     wall = time.perf_counter() - t0
     if bool(nbrs.did_buffer_overflow):
         raise SystemExit("neighbour list overflowed")
@@ -194,6 +230,13 @@ def main() -> None:
         "wave_energy_set_J_per_m": e0,
         "work_end_over_E0": {name: float(cum[-1, i]) for i, name in enumerate(TERMS)},
         "work_end_J_per_m": {name: float(cum[-1, i] * e0) for i, name in enumerate(TERMS)},
+        "surface_flags": args.surface, "reference_scale": args.reference_scale,
+        "surface_flags_at_start": int(np.sum(np.asarray(surface0) & fl)),
+        "work_end_over_E0_by_layer": {
+            name: dict(zip(LAYERS, (works_layer[:, i].sum(axis=0) / e0).round(5).tolist(),
+                           strict=True))
+            for i, name in enumerate(TERMS)},
+        "flag_changes_per_s": float(changes.sum() / args.duration),
         "kinetic_closure_over_E0": closure,
         "mode_velocity_amplitude_per_period": (amp / amp[0]).round(5).tolist(),
         "gamma_velocity_mode": gamma,
@@ -205,7 +248,10 @@ def main() -> None:
     name = args.name or f"H{args.height:g}"
     print(f"{name}: E0 = {e0:.4g} J/m; work over {args.duration:g} s in E0: "
           + ", ".join(f"{k_} {v:+.3f}" for k_, v in res["work_end_over_E0"].items())
-          + f"; gamma (velocity mode) {gamma:.4f} 1/s; closure {closure:+.1e}")
+          + f"; gamma (velocity mode) {gamma:.4f} 1/s; closure {closure:+.1e}"
+          + f"; flag changes {res['flag_changes_per_s']:.1f}/s")
+    for name_, by in res["work_end_over_E0_by_layer"].items():
+        print(f"  {name_:13s} " + "  ".join(f"{k_} {v:+.3f}" for k_, v in by.items()))
     write_result("energy_budget", name, res, scene=scene)
 
 
