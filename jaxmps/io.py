@@ -3,7 +3,10 @@
 Owns the file layout, its crash safety and the reading back of a run's file; must not run
 physics (numpy and h5py only). Layout (later versions add to it, never rename):
 
-- ``/particles/kind`` (N,) int8; root attribute ``kinds`` = JSON map name -> code
+- ``/particles/kind`` (N,) int8; root attribute ``kinds`` = JSON map name -> code;
+  ``/particles/position0`` (N, 2) m float64: the model's particle positions at t = 0 (the
+  fluid where ``particles.settle`` put it), from which a resumed run rebuilds its model
+  instead of settling again (files written before it was added have none)
 - ``/frames/t`` (F,) s, ``/frames/position`` (F, N, 2) m, ``/frames/velocity`` (F, N, 2) m/s,
   ``/frames/pressure`` (F, N) Pa
 - ``/gauges/x`` (G,) m, ``/gauges/t`` (T,) s, ``/gauges/eta`` (T, G) m (offset removed),
@@ -297,14 +300,21 @@ class Writer:
                  params: Mapping[str, Any] | None = None,
                  state_shapes: Mapping[str, tuple[tuple[int, ...], Any]] | None = None,
                  observables: Mapping[str, tuple[tuple[int, ...], Any]] | None = None,
-                 wavemaker: Mapping[str, np.ndarray] | None = None):
+                 wavemaker: Mapping[str, np.ndarray] | None = None,
+                 position0: np.ndarray | None = None):
         self.path = Path(path)
+        if position0 is not None:  # checked before the file is touched
+            position0 = np.asarray(position0, np.float64)
+            if position0.shape != (len(kind), 2):
+                raise ValueError(f"position0: shape {position0.shape}, not ({len(kind)}, 2)")
         if self.path.exists() and writer_alive(self.path):
             raise OutputError(f"{str(self.path)!r} is being written by another process")
         self.f = h5py.File(self.path, "w", libver="latest")
         n = len(kind)
         f = self.f
         f.create_dataset("particles/kind", data=np.asarray(kind, np.int8))
+        if position0 is not None:
+            f.create_dataset("particles/position0", data=position0)
         f.attrs["kinds"] = kinds_json
         f.attrs["scene"] = scene_toml
         f.attrs["complete"] = False

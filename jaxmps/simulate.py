@@ -341,13 +341,20 @@ _RUNNERS: OrderedDict[str, Runner] = OrderedDict()
 _RUNNERS_KEPT = 4
 
 
-def runner_for(scene: Scene) -> Runner:
+def runner_for(scene: Scene, settled: np.ndarray | None = None) -> Runner:
     """A compiled :class:`Runner` for ``scene``, shared with earlier calls for the same scene.
 
     Scenes that differ only in ``time.duration`` or ``name`` share one (neither is part of the
     compiled model; pass ``duration`` to :meth:`Runner.run`). The last few are kept.
+    ``settled`` (N, 2) m: the initial particle positions of a model of this scene (see
+    :func:`jaxmps.step.make_model`); a cached runner is used only if its model has them.
     """
-    return cached(_RUNNERS, static_key(scene), lambda: Runner(scene), _RUNNERS_KEPT)
+    key = static_key(scene)
+    runner = cached(_RUNNERS, key, lambda: Runner(model_for(scene, settled)), _RUNNERS_KEPT)
+    model = model_for(scene, settled) if settled is not None else runner.model
+    if model is not runner.model:
+        runner = _RUNNERS[key] = Runner(model)
+    return runner
 
 
 def wavemaker_datasets(cfg) -> dict[str, np.ndarray]:
@@ -405,7 +412,8 @@ def simulate(scene: Scene, params: Params | None = None, out: str | Path | None 
                         params={"delta": np.asarray(params.delta),
                                 "stroke_gain": np.asarray(params.stroke_gain)},
                         state_shapes=shapes, observables=observables,
-                        wavemaker=wavemaker_datasets(cfg))
+                        wavemaker=wavemaker_datasets(cfg),
+                        position0=np.asarray(m.particles.position, np.float64))
     try:
         result = runner.run(params, duration=cfg.time.duration, writer=writer,
                             progress=progress, keep_frames=keep_frames)
@@ -438,7 +446,12 @@ def resume(path: str | Path,
         raise OutputError(f"{str(path)!r} has no checkpoint (stopped before its first chunk "
                           "ended); start it again with --force")
     scene = from_toml(info.scene_toml)
-    runner = runner_for(scene)
+    settled = None
+    if scene.compile().geometry.settle > 0.0:  # the file's settled water, not settled again
+        with open_read(path) as f:
+            if "particles/position0" in f:  # (files written before it settle again)
+                settled = f["particles/position0"][:]
+    runner = runner_for(scene, settled)
     writer, ck = Writer.resume(path)
     try:
         part = runner.run(duration=scene.compile().time.duration, writer=writer,

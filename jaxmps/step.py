@@ -535,8 +535,16 @@ class Model:
         return sample
 
 
-def make_model(scene: Scene) -> Model:
-    """Compile-time model of a scene: particles, constants, neighbour plan, components."""
+def make_model(scene: Scene, settled: np.ndarray | None = None) -> Model:
+    """Compile-time model of a scene: particles, constants, neighbour plan, components.
+
+    ``settled`` (N, 2) m, optional: the initial particle positions a model of this scene had
+    (``Model.particles.position``, as a run's file stores them in ``/particles/position0``).
+    Where the scene settles its water (``particles.settle`` > 0) the fluid is placed there
+    instead of being settled again, so a resumed run continues on its own model without the
+    settling's cost. Raises ValueError if its shape differs from the scene's particle count or
+    a wall, paddle or body particle is not at the scene's lattice position (the positions
+    belong to another scene)."""
     cfg = scene.compile()
     dtype = dtype_of(cfg)
     paddle = (make_paddle(cfg.wave, cfg.wavemaker, cfg.time.dt)
@@ -562,7 +570,9 @@ def make_model(scene: Scene) -> Model:
                   n0_n=kn.n0, n0_lap=kl.n0, count0=kn.count, lap_coef_lap=kl.lap_coef / l0**2,
                   paddle=paddle)
     if cfg.geometry.settle > 0.0:
-        model = replace(model, particles=_settled_particles(model))
+        fluid_position = (_settled_fluid(model) if settled is None
+                          else _given_fluid(model, np.asarray(settled, np.float64)))
+        model = replace(model, particles=_with_fluid(model, fluid_position))
     if paddle is not None and paddle.absorption is not None:
         # The absorption gauge's reading at rest, computed as the step computes it, from the
         # particles the paddle's travel decided; the paddle is made again with it.
@@ -576,9 +586,9 @@ def make_model(scene: Scene) -> Model:
     return model
 
 
-def _settled_particles(model: Model) -> Particles:
-    """``model``'s particles with the fluid where ``particles.settle`` seconds of still water
-    put it: the scene's step from the lattice at rest, the paddle at rest (stroke gain 0: every
+def _settled_fluid(model: Model) -> np.ndarray:
+    """The fluid's positions (F, 2) m where ``particles.settle`` seconds of still water put
+    it: the scene's step from the lattice at rest, the paddle at rest (stroke gain 0: every
     paddle signal scales with it), the default delta. Walls, the paddle and bodies keep their
     lattice positions; the initial state then starts these positions at rest. A host-side
     computation at model construction (numpy out): no derivative flows through it.
@@ -601,10 +611,29 @@ def _settled_particles(model: Model) -> Particles:
     if int(np.max(np.asarray(d.n_bad))) > 0:
         raise ValueError(f"particles.settle: {settle!r} s: particles left the domain or went "
                          "non-finite while the water settled")
-    fluid = model.fluid_np
-    position = np.array(model.particles.position, copy=True)
-    position[fluid] = np.asarray(state.position, np.float64)[fluid]
+    return np.asarray(state.position, np.float64)[model.fluid_np]
+
+
+def _given_fluid(model: Model, settled: np.ndarray) -> np.ndarray:
+    """The fluid rows of ``settled`` (N, 2) m, checked against ``model``'s lattice."""
+    lattice = np.asarray(model.particles.position, np.float64)
+    if settled.shape != lattice.shape:
+        raise ValueError(f"settled positions: shape {settled.shape} is not this scene's "
+                         f"{lattice.shape} (N particles, 2)")
+    fixed = ~model.fluid_np
+    if not np.array_equal(settled[fixed], lattice[fixed]):
+        raise ValueError("settled positions: the walls, paddle or bodies are not at this "
+                         "scene's lattice positions (positions of another scene)")
+    if not np.all(np.isfinite(settled)):
+        raise ValueError("settled positions: non-finite values")
+    return settled[model.fluid_np]
+
+
+def _with_fluid(model: Model, fluid_position: np.ndarray) -> Particles:
+    """``model``'s particles with the fluid at ``fluid_position`` (F, 2) m."""
     p = model.particles
+    position = np.array(p.position, np.float64, copy=True)
+    position[model.fluid_np] = fluid_position
     return Particles(position=position, kind=p.kind, l0=p.l0, length=p.length, bounds=p.bounds,
                      panels=p.panels, wall_panels=p.wall_panels)
 
@@ -633,7 +662,20 @@ def cached(cache: OrderedDict, key: str, make: Callable[[], Any], kept: int) -> 
     return value
 
 
-def model_for(scene: Scene) -> Model:
+def model_for(scene: Scene, settled: np.ndarray | None = None) -> Model:
     """The compiled :class:`Model` of ``scene``, shared by every driver (the one compile cache
-    of models; the last few are kept)."""
-    return cached(_MODELS, static_key(scene), lambda: make_model(scene), _MODELS_KEPT)
+    of models; the last few are kept). With ``settled`` (see :func:`make_model`) a cached
+    model is used only if its particles are at those positions; otherwise the model is made
+    from them and replaces it in the cache."""
+    key = static_key(scene)
+    model = cached(_MODELS, key, lambda: make_model(scene, settled), _MODELS_KEPT)
+    if settled is not None and model.config.geometry.settle > 0.0 and not _at(model, settled):
+        model = _MODELS[key] = make_model(scene, settled)
+    return model
+
+
+def _at(model: Model, position: np.ndarray) -> bool:
+    """Whether ``model``'s particles are at ``position`` (N, 2) m, bit for bit."""
+    p = np.asarray(model.particles.position, np.float64)
+    position = np.asarray(position, np.float64)
+    return p.shape == position.shape and bool(np.array_equal(p, position))

@@ -57,3 +57,70 @@ def test_settle_bad_values_are_refused(over, match):
 def test_a_dam_break_has_no_still_water_to_settle():
     with pytest.raises(SceneError, match=r"particles.settle: not a key of a 'dam_break' scene"):
         load_scene("dam_break", {"particles.settle": 1.0})
+
+
+def _clear_compile_caches(monkeypatch):
+    """A fresh process's caches: no model or runner compiled yet."""
+    import importlib
+
+    simulate_mod = importlib.import_module("jaxmps.simulate")  # the package's simulate is the
+    step_mod = importlib.import_module("jaxmps.step")  # function of the same name
+
+    monkeypatch.setattr(step_mod, "_MODELS", type(step_mod._MODELS)())
+    monkeypatch.setattr(simulate_mod, "_RUNNERS", type(simulate_mod._RUNNERS)())
+
+
+def test_a_resumed_run_does_not_settle_again(tmp_path, monkeypatch):
+    """The run's file stores the settled positions (/particles/position0); a resume in a new
+    process builds its model from them (settling again would cost the settling's time, and on
+    another machine could place the water differently) and continues the uninterrupted run
+    bit for bit."""
+    import h5py
+
+    import importlib
+
+    from jaxmps.simulate import resume, simulate
+
+    step_mod = importlib.import_module("jaxmps.step")
+
+    scene = load_scene("hydrostatic", {**TANK, "particles.settle": 0.2,
+                                       "output.frame_interval": 0.1})
+    full = simulate(scene)
+    out = tmp_path / "stopped.h5"
+
+    class Stop(Exception):
+        pass
+
+    def stop_at_second(info):
+        if info["steps"] == 100:
+            raise Stop
+
+    with pytest.raises(Stop):
+        simulate(scene, out=out, progress=stop_at_second)
+    with h5py.File(out) as f:
+        assert np.array_equal(f["particles/position0"][:],
+                              make_model(scene).particles.position)
+    _clear_compile_caches(monkeypatch)
+
+    def no_settling(model):
+        raise AssertionError("the resumed run settled its water again")
+
+    monkeypatch.setattr(step_mod, "_settled_fluid", no_settling)
+    res = resume(out)
+    assert res.n_steps == full.n_steps == 200
+    assert np.array_equal(np.asarray(res.state.position), np.asarray(full.state.position))
+    for k, v in full.diagnostics.items():
+        assert np.array_equal(res.diagnostics[k], v), k
+
+
+def test_settled_positions_of_another_scene_are_refused():
+    scene = load_scene("hydrostatic", {**TANK, "particles.settle": 0.2})
+    settled = make_model(scene).particles.position
+    with pytest.raises(ValueError, match=r"settled positions: shape \(3, 2\)"):
+        make_model(scene, settled=np.zeros((3, 2)))
+    moved = np.array(settled, copy=True)
+    moved[~(make_model(scene).kind == Kind.FLUID)] += 1e-3
+    with pytest.raises(ValueError, match="walls, paddle or bodies are not at this scene's"):
+        make_model(scene, settled=moved)
+    again = make_model(scene, settled=settled)  # the positions a model had give that model
+    assert np.array_equal(again.particles.position, settled)
