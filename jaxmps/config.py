@@ -87,6 +87,7 @@ class PhysicsConfig:
     stabiliser: str = "none"
     shift_coefficient: float = 2.0  # A of D = A l0 |u| dt
     shift_max: float = 0.0  # m, cap on a shift
+    shift_rest: float = 0.0  # m^2, A0 l0^2: the diffusion at rest
     ds_distance: float = 0.0  # m, DS pair distance d_s
     # theta: alpha P / dt^2 acts on P - theta P^k (0: the seed's compressible form)
     compressibility_memory: float = 0.0
@@ -342,7 +343,8 @@ def compile_scene(scene: Scene) -> Config:
         collision_distance=v["physics.collision_distance"] * l0,
         restitution=v["physics.restitution"],
         stabiliser=v["physics.stabiliser"], shift_coefficient=v["physics.shift_coefficient"],
-        shift_max=v["physics.shift_max"] * l0, ds_distance=v["physics.ds_distance"] * l0,
+        shift_max=v["physics.shift_max"] * l0, shift_rest=v["physics.shift_rest"] * l0**2,
+        ds_distance=v["physics.ds_distance"] * l0,
         compressibility_memory=v["physics.compressibility_memory"])
     solver = SolverConfig(
         dtype=v["solver.dtype"], cg_tol=v["solver.cg_tol"], cg_maxiter=v["solver.cg_maxiter"],

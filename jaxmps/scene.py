@@ -192,6 +192,10 @@ SCHEMA: dict[str, Key] = {
         _k("physics.shift_coefficient", float, 2.0, "-",
            "shifting: A of the diffusion D = A l0 |u_i| dt (Skillen et al. 2013)", 0.0, 100.0),
         _k("physics.shift_max", float, 0.2, "l0", "shifting: cap on one step's |dr|", 0.0, 1.0),
+        _k("physics.shift_rest", float, 0.0, "-",
+           "shifting: A0 of a diffusion A0 l0^2 added to A l0 |u_i| dt, so that the lattice is "
+           "also shifted at rest (Lind et al. 2012's constant D = 0.5 h^2 is A0 of about 0.85 "
+           "at h = 1.3 l0); only with a shifting stabiliser", 0.0, 2.0),
         _k("physics.ds_distance", float, 0.9, "l0",
            "DS: pairs closer than d_s are separated (openmps: l0 (1 - Courant number), 0.9 at "
            "its Courant number 0.1)", 0.1, 1.0),
@@ -782,6 +786,7 @@ RULES: tuple[str, ...] = (
     "leaves the paddle at S/2 and the wave's front, at 1 % of H, fits in the flume; K = sqrt(3 H"
     " / (4 h^3)), S the stroke); warned: a gauge within arccosh(10)/(2 K) of the end wall (its "
     "reflection over 1 % of H as the crest passes), a crest after time.duration",
+    "physics.shift_rest > 0 only with physics.stabiliser = 'shift_fickian' or 'shift_ops'",
 )
 """Cross-key rules checked at load time (documentation: :func:`keys_markdown`)."""
 
@@ -927,6 +932,10 @@ def resolve(values: Mapping[str, Any]) -> Scene:
             continue
         out[name] = _coerce(key, raw[name]) if name in raw else (
             list(key.default) if isinstance(key.default, list) else key.default)
+    if out["physics.shift_rest"] > 0.0 and not out["physics.stabiliser"].startswith("shift"):
+        raise SceneError(f"physics.shift_rest: {out['physics.shift_rest']!r} acts only with "
+                         "physics.stabiliser = 'shift_fickian' or 'shift_ops' (it is "
+                         f"{out['physics.stabiliser']!r})")
     if scene_type == "flume":
         from jaxmps import wavetheory  # numpy only
 

@@ -73,7 +73,8 @@ class StabiliserSetup:
 
     fluid, has_p: (N,) bool masks (fluid; fluid or wall). surface_test: the step's
     ``physics.surface_test`` function (signature of :data:`jaxmps.models.SURFACE_TEST`).
-    shift_coefficient: A of D = A l0 |u| dt; shift_max: cap on |dr| (m); ds_distance: d_s (m).
+    shift_coefficient: A of D = A l0 |u| dt; shift_max: cap on |dr| (m); ds_distance: d_s (m);
+    shift_rest: A0 l0^2 (m^2), added to D (0: no shift at rest).
     """
 
     fluid: Any
@@ -90,6 +91,7 @@ class StabiliserSetup:
     shift_coefficient: float
     shift_max: float
     ds_distance: float
+    shift_rest: float = 0.0
 
 
 def _safe_norm(v: Array, eps: float = 0.0) -> tuple[Array, Array]:
@@ -138,7 +140,7 @@ def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Arra
     coef = jnp.where(w > 0, (c[:, None] + c_j) * w / (geom.r * geom.r), 0.0)
     grad_c = (2.0 / n0) * jnp.einsum("nk,nka->na", coef, geom.rij)
     speed, _ = _safe_norm(u)
-    diff = setup.shift_coefficient * setup.l0 * speed * setup.dt  # D_i, m^2
+    diff = setup.shift_coefficient * setup.l0 * speed * setup.dt + setup.shift_rest  # D_i, m^2
     surface, n = setup.surface_test(w, setup.has_p, n0, setup.count0, setup.beta,
                                     setup.count_ratio)
     surface = surface & setup.fluid

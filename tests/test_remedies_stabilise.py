@@ -137,6 +137,37 @@ def test_shifting_stays_at_rest_and_is_capped():
     assert np.linalg.norm(np.asarray(dr), axis=1).max() <= 0.05 * L0 * (1 + 1e-5)
 
 
+@pytest.mark.parametrize("name", ["shift_fickian", "shift_ops"])
+def test_shift_rest_moves_a_displaced_particle_back_at_rest(name):
+    """physics.shift_rest: D = A l0 |u| dt + A0 l0^2 acts on water at rest, where the speed
+    term gives nothing; a regular interior stays where it is."""
+    pos = lattice(13, 13, L0)
+    c = _centre(13, 13)
+    site = pos[c].copy()
+    pos[c] += np.array([0.1, -0.05]) * L0
+    r, u, dr = _apply(name, _setup(169, shift_rest=0.05 * L0**2), pos, np.zeros((169, 2)))
+    before = np.linalg.norm(pos[c] - site)
+    after = np.linalg.norm(np.asarray(r)[c] - site)
+    assert after < 0.9 * before
+    assert np.array_equal(np.asarray(u), np.zeros((169, 2)))  # no velocity at rest: none added
+    flat = lattice(13, 13, L0)
+    _, _, dr_flat = _apply(name, _setup(169, shift_rest=0.05 * L0**2), flat, np.zeros((169, 2)))
+    assert np.abs(np.asarray(dr_flat).reshape(13, 13, 2)[3:10, 3:10]).max() < 1e-4 * L0
+
+
+def test_shift_rest_needs_a_shifting_stabiliser():
+    from jaxmps.scene import SceneError
+
+    with pytest.raises(SceneError, match=r"physics.shift_rest: 0.5 acts only with "
+                                         r"physics.stabiliser = 'shift_fickian' or 'shift_ops' "
+                                         r"\(it is 'none'\)"):
+        load_scene("hydrostatic", {"physics.shift_rest": 0.5})
+    scene = load_scene("hydrostatic", {"physics.shift_rest": 0.5,
+                                       "physics.stabiliser": "shift_ops",
+                                       "particles.spacing": 0.025})
+    assert scene.compile().physics.shift_rest == pytest.approx(0.5 * 0.025**2)
+
+
 def _block_with_surface():
     """A 15 x 9 fluid block (flat top at row 8) on a 3-layer floor and side walls, with the
     fluid jittered by 0.1 l0: the top row is the free surface."""

@@ -75,9 +75,9 @@ def test_a_resumed_run_does_not_settle_again(tmp_path, monkeypatch):
     process builds its model from them (settling again would cost the settling's time, and on
     another machine could place the water differently) and continues the uninterrupted run
     bit for bit."""
-    import h5py
-
     import importlib
+
+    import h5py
 
     from jaxmps.simulate import resume, simulate
 
