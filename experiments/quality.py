@@ -359,7 +359,7 @@ def table() -> None:
         if p.stem == "table" or p.stem.count(".") != 1:
             continue
         config, part = p.stem.split(".")
-        if part not in PARTS:
+        if part not in PARTS or config in SUPERSEDED:
             continue
         data.setdefault(config, {})[part] = json.loads(p.read_text())
     rows = []  # (figure, target, {config: value})
@@ -454,6 +454,14 @@ def table() -> None:
 INDEX = Path(__file__).resolve().parent / "README.md"
 START, END = "<!-- quality-index: start -->\n", "<!-- quality-index: end -->"
 
+# Configurations whose option changed form after they ran: their JSONs stay (the measurement
+# that led to the change), indexed as superseded, with what replaced them.
+_REST_FIRST = ("superseded: physics.shift_rest's first form (1d14f8a), which also shifted the "
+               "surface layer at rest and stirred the still tank; the form since leaves the "
+               "surface layer to the speed term: the `*_restin*` configurations")
+SUPERSEDED = {"consistent_ops_rest02": _REST_FIRST, "consistent_ops_rest005": _REST_FIRST,
+              "ops_rest02": _REST_FIRST}
+
 
 def index(table_path: Path) -> None:
     """Rewrite the rows of experiments/README.md's quality section (between its markers): one
@@ -476,7 +484,10 @@ def index(table_path: Path) -> None:
         if "reused_from" in d:
             what += f" (figures of {d['reused_from']['json']}, not rerun)"
         cmd = d["command"].replace("|", "\\|")
-        rows.append(f"| {link} | `{cmd}` | {run} | current: {what} |")
+        config = p.stem.split(".", 1)[0]
+        status = (f"{SUPERSEDED[config]} ({what})" if config in SUPERSEDED
+                  else f"current: {what}")
+        rows.append(f"| {link} | `{cmd}` | {run} | {status} |")
     text = INDEX.read_text()
     if START not in text or END not in text:
         raise SystemExit(f"{INDEX}: the quality section's markers are missing")

@@ -193,9 +193,11 @@ SCHEMA: dict[str, Key] = {
            "shifting: A of the diffusion D = A l0 |u_i| dt (Skillen et al. 2013)", 0.0, 100.0),
         _k("physics.shift_max", float, 0.2, "l0", "shifting: cap on one step's |dr|", 0.0, 1.0),
         _k("physics.shift_rest", float, 0.0, "-",
-           "shifting: A0 of a diffusion A0 l0^2 added to A l0 |u_i| dt, so that the lattice is "
-           "also shifted at rest (Lind et al. 2012's constant D = 0.5 h^2 is A0 of about 0.85 "
-           "at h = 1.3 l0); only with a shifting stabiliser", 0.0, 2.0),
+           "shifting: A0 of a diffusion A0 l0^2 added to A l0 |u_i| dt off the surface layer "
+           "(not on the surface particles and their fluid neighbours), so that the interior is "
+           "also shifted at rest (Lind et al. 2012's constant D); a displaced particle returns "
+           "by about 4 A0 of its offset per step at physics.re_n = 2.1 (over 0.25 it would "
+           "overshoot); only with a shifting stabiliser", 0.0, 0.25),
         _k("physics.ds_distance", float, 0.9, "l0",
            "DS: pairs closer than d_s are separated (openmps: l0 (1 - Courant number), 0.9 at "
            "its Courant number 0.1)", 0.1, 1.0),

@@ -74,7 +74,8 @@ class StabiliserSetup:
     fluid, has_p: (N,) bool masks (fluid; fluid or wall). surface_test: the step's
     ``physics.surface_test`` function (signature of :data:`jaxmps.models.SURFACE_TEST`).
     shift_coefficient: A of D = A l0 |u| dt; shift_max: cap on |dr| (m); ds_distance: d_s (m);
-    shift_rest: A0 l0^2 (m^2), added to D (0: no shift at rest).
+    shift_rest: A0 l0^2 (m^2), added to D off the surface layer (the surface particles and
+    their fluid neighbours keep the speed term only; 0: no shift at rest).
     """
 
     fluid: Any
@@ -140,14 +141,17 @@ def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Arra
     coef = jnp.where(w > 0, (c[:, None] + c_j) * w / (geom.r * geom.r), 0.0)
     grad_c = (2.0 / n0) * jnp.einsum("nk,nka->na", coef, geom.rij)
     speed, _ = _safe_norm(u)
-    diff = setup.shift_coefficient * setup.l0 * speed * setup.dt + setup.shift_rest  # D_i, m^2
     surface, n = setup.surface_test(w, setup.has_p, n0, setup.count0, setup.beta,
                                     setup.count_ratio)
     surface = surface & setup.fluid
+    near = surface | jnp.any(ops.gather(surface, idx, fill=False) & fluid_j & (w > 0), axis=1)
+    # D_i (m^2). The rest term acts off the surface layer only: there C falls short of 1 by
+    # construction (the missing neighbours above), and a shift at rest would push the rows
+    # under the surface up, and the surface's corners off the walls, at every step.
+    diff = (setup.shift_coefficient * setup.l0 * speed * setup.dt
+            + jnp.where(near, 0.0, setup.shift_rest))
     isolated = n < ISOLATED_RATIO * n0
     if ops_surface:
-        near = surface | jnp.any(ops.gather(surface, idx, fill=False) & fluid_j & (w > 0),
-                                 axis=1)
         m = -(1.0 / n0) * jnp.einsum("nk,nka->na", w / geom.r, geom.rij)
         m_len, m_ok = _safe_norm(m, 1e-6)
         normal = jnp.where(m_ok[:, None], m / jnp.where(m_ok, m_len, 1.0)[:, None], 0.0)

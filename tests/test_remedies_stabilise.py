@@ -155,17 +155,31 @@ def test_shift_rest_moves_a_displaced_particle_back_at_rest(name):
     assert np.abs(np.asarray(dr_flat).reshape(13, 13, 2)[3:10, 3:10]).max() < 1e-4 * L0
 
 
+@pytest.mark.parametrize("name", ["shift_fickian", "shift_ops"])
+def test_shift_rest_leaves_the_surface_layer_at_rest(name):
+    """On a block at rest with a free surface, the rest term moves no particle at or next to
+    the surface (their C falls short of 1 by construction: a shift there would lift the rows
+    under the surface at every step)."""
+    pos = lattice(13, 8, L0)
+    setup = _setup(len(pos), shift_rest=0.05 * L0**2)
+    _, _, dr = _apply(name, setup, pos, np.zeros((len(pos), 2)))
+    dr = np.asarray(dr).reshape(13, 8, 2)
+    assert np.abs(dr[:, -3:]).max() == 0.0  # the top row and the rows within re of it
+
+
 def test_shift_rest_needs_a_shifting_stabiliser():
     from jaxmps.scene import SceneError
 
-    with pytest.raises(SceneError, match=r"physics.shift_rest: 0.5 acts only with "
+    with pytest.raises(SceneError, match=r"physics.shift_rest: 0.1 acts only with "
                                          r"physics.stabiliser = 'shift_fickian' or 'shift_ops' "
                                          r"\(it is 'none'\)"):
-        load_scene("hydrostatic", {"physics.shift_rest": 0.5})
-    scene = load_scene("hydrostatic", {"physics.shift_rest": 0.5,
+        load_scene("hydrostatic", {"physics.shift_rest": 0.1})
+    with pytest.raises(SceneError, match=r"physics.shift_rest: 0.3 is outside the allowed range"):
+        load_scene("hydrostatic", {"physics.shift_rest": 0.3, "physics.stabiliser": "shift_ops"})
+    scene = load_scene("hydrostatic", {"physics.shift_rest": 0.1,
                                        "physics.stabiliser": "shift_ops",
                                        "particles.spacing": 0.025})
-    assert scene.compile().physics.shift_rest == pytest.approx(0.5 * 0.025**2)
+    assert scene.compile().physics.shift_rest == pytest.approx(0.1 * 0.025**2)
 
 
 def _block_with_surface():
