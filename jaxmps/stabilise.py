@@ -127,19 +127,26 @@ def dynamic_stabilisation(setup: StabiliserSetup, r: Array, u: Array, r_star: Ar
 
 
 # -- particle shifting -------------------------------------------------------------------------
+def concentration_gradient(r: Array, idx: Array, fluid_j: Array, re_n: float, n0: float):
+    """Shifting's concentration and its gradient (polymps' MPS form): C_i = n_i / n0 and
+    grad C_i = (2/n0) sum_j (C_i + C_j) r_ij w / r^2 (1/m), with a non-fluid neighbour at
+    C_j = 1. Returns (pair geometry, w (N, K), C (N,), grad C (N, 2)); r in m, re_n in m."""
+    geom = ops.pair_geometry(r, idx)
+    w = ops.weight(geom, re_n)
+    c = jnp.sum(w, axis=1) / n0
+    c_j = jnp.where(fluid_j, ops.gather(c, idx), 1.0)
+    coef = jnp.where(w > 0, (c[:, None] + c_j) * w / (geom.r * geom.r), 0.0)
+    return geom, w, c, (2.0 / n0) * jnp.einsum("nk,nka->na", coef, geom.rij)
+
+
 def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Array,
            ops_surface: bool):
     """(r + dr, Taylor-corrected u, dr (N, 2) m). C_i = n_i/n0 with a non-fluid neighbour at
     C_j = 1 (walls and dummies hold the reference density; dummies have no row of their own).
     ``ops_surface`` selects OPS's treatment of the free surface (else surface particles are not
     shifted)."""
-    geom = ops.pair_geometry(r, idx)
-    w = ops.weight(geom, setup.re_n)
+    geom, w, c, grad_c = concentration_gradient(r, idx, fluid_j, setup.re_n, setup.n0_n)
     n0 = setup.n0_n
-    c = jnp.sum(w, axis=1) / n0
-    c_j = jnp.where(fluid_j, ops.gather(c, idx), 1.0)
-    coef = jnp.where(w > 0, (c[:, None] + c_j) * w / (geom.r * geom.r), 0.0)
-    grad_c = (2.0 / n0) * jnp.einsum("nk,nka->na", coef, geom.rij)
     speed, _ = _safe_norm(u)
     surface, n = setup.surface_test(w, setup.has_p, n0, setup.count0, setup.beta,
                                     setup.count_ratio)
