@@ -456,9 +456,9 @@ START, END = "<!-- quality-index: start -->\n", "<!-- quality-index: end -->"
 
 # Configurations whose option changed form after they ran: their JSONs stay (the measurement
 # that led to the change), indexed as superseded, with what replaced them.
-_REST_FIRST = ("superseded: physics.shift_rest's first form (1d14f8a), which also shifted the "
-               "surface layer at rest and stirred the still tank; the form since leaves the "
-               "surface layer to the speed term: the `*_restin*` configurations")
+_REST_FIRST = ("superseded by the `*_restin*` configurations: measured with physics.shift_rest's "
+               "first form (1d14f8a), which also shifted the surface layer at rest; the form "
+               "since leaves the surface layer to the speed term")
 SUPERSEDED = {"consistent_ops_rest02": _REST_FIRST, "consistent_ops_rest005": _REST_FIRST,
               "ops_rest02": _REST_FIRST}
 
