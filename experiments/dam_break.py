@@ -16,7 +16,8 @@ dt) into dam_break/lobovsky.json and lobovsky_pressure.png: per resolution the f
 3 mm sensor (thresholds 0.05 / 0.1 / 0.2 rho g H; 0.1 scored against 2.44, target 5 %), the
 first-impact peak against the 100-run scatter of Lobovsky et al. (2014, Table 2) and the levels.
 
-    python experiments/dam_break.py [--mm-spacing 0.005] [--lob-spacing 0.01]
+    python experiments/dam_break.py [--mm-spacing 0.005] [--lob-spacing 0.01] [--set K=V ...]
+        [--name dam_break]
     python experiments/dam_break.py --sensitivity [VARIANT ...]
     python experiments/dam_break.py --part lobovsky [--lob-spacings 0.01 0.005] [--lob-name N]
 """
@@ -35,6 +36,7 @@ from _common import save_figure, write_result  # noqa: E402
 
 from jaxmps import load_scene  # noqa: E402
 from jaxmps.geometry import Kind  # noqa: E402
+from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.simulate import Runner, SimulationError  # noqa: E402
 
 
@@ -177,8 +179,8 @@ def first_rise(tau: np.ndarray, p: np.ndarray, threshold: float) -> float | None
     return float(tau[hit[0]]) if len(hit) else None
 
 
-def run_lobovsky(spacing: float) -> dict:
-    scene = load_scene("lobovsky", {"particles.spacing": spacing})
+def run_lobovsky(spacing: float, extra: dict | None = None) -> dict:
+    scene = load_scene("lobovsky", {"particles.spacing": spacing, **(extra or {})})
     H, g, rho = scene["dam.height"], scene["physics.g"], scene["physics.rho"]
     runner = Runner(scene)
     res = runner.run()
@@ -398,7 +400,7 @@ def main_lobovsky(spacings: list[float], interval: float | None, name: str) -> N
     }, scene={f"l0_{s:g}": lobovsky_scene(s, interval) for s in spacings})
 
 
-def plot(mm: dict) -> None:
+def plot(mm: dict, name: str = "dam_break") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -415,7 +417,7 @@ def plot(mm: dict) -> None:
     ax.set_ylim(0.8, 5)
     ax.legend()
     fig.tight_layout()
-    save_figure("dam_break", "dam_break_front", fig)
+    save_figure("dam_break", f"{name}_front", fig)
 
 
 def main() -> None:
@@ -432,6 +434,11 @@ def main() -> None:
                     help="--part lobovsky: probe sampling interval (s; default every step)")
     ap.add_argument("--lob-name", default="lobovsky",
                     help="--part lobovsky: the stem of the JSON (and NAME_pressure.png)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="the default part: a scene key set in both dam breaks (a scheme "
+                         "option of docs/quality.md, say)")
+    ap.add_argument("--name", default="dam_break",
+                    help="the default part: the stem of the JSON (and NAME_front.png)")
     ap.add_argument("--sensitivity", nargs="*", metavar="VARIANT",
                     help="only run Martin & Moyce variants (all without names: "
                          + ", ".join(SENSITIVITY) + ") and write dam_break_sensitivity.json")
@@ -448,15 +455,16 @@ def main() -> None:
     if args.part == "lobovsky":
         main_lobovsky(args.lob_spacings, args.lob_interval, args.lob_name)
         return
-    mm = run_martin_moyce(args.mm_spacing, args.mm_a)
+    extra = dict(parse_override(s) for s in args.sets)
+    mm = run_martin_moyce(args.mm_spacing, args.mm_a, extra)
     print(f"Martin & Moyce: max |error| {100 * mm['max_abs_rel_error']:.1f} % over 1 <= T <= 3")
-    lob = run_lobovsky(args.lob_spacing)
+    lob = run_lobovsky(args.lob_spacing, extra)
     print(f"Lobovsky: level mean |error| {lob['levels_mean_abs_error']:.3f} H, pressure arrival "
           f"tau = {lob['pressure_arrival_tau_sim']} (data 2.44)")
-    plot(mm)
-    write_result("dam_break", "dam_break", {"martin_moyce": mm, "lobovsky": lob}, scene={
-        "martin_moyce": martin_moyce_scene(args.mm_spacing, args.mm_a),
-        "lobovsky": load_scene("lobovsky", {"particles.spacing": args.lob_spacing})})
+    plot(mm, args.name)
+    write_result("dam_break", args.name, {"martin_moyce": mm, "lobovsky": lob}, scene={
+        "martin_moyce": martin_moyce_scene(args.mm_spacing, args.mm_a, extra),
+        "lobovsky": load_scene("lobovsky", {"particles.spacing": args.lob_spacing, **extra})})
 
 
 if __name__ == "__main__":
