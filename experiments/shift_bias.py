@@ -53,13 +53,11 @@ def main() -> None:
     fluid_j = ops.gather(fluid, idx, fill=False)
     geom, w, c, grad_c = concentration_gradient(state.position, idx, fluid_j, model.re_n,
                                                 model.n0_n)
-    # The smooth part: the corrected gradient of the C field (walls at C = 1, as the shift has).
-    c_j = jnp.where(fluid_j, ops.gather(c, idx), 1.0)
-    c_i = jnp.where(fluid, c, 1.0)
-    coef = jnp.where(w > 0, w / (geom.r * geom.r), 0.0)
-    m = jnp.einsum("nk,nk,nkb->nb", coef, c_j - c_i[:, None], geom.rij) / model.n0_n
-    smooth = jnp.einsum("nb,nbc->nc", m, jnp.linalg.inv(ops.corrective_matrix(geom, w,
-                                                                               model.n0_n)))
+    # The smooth part: the corrected (linear-exact) gradient of the C field, walls at C = 1 as
+    # the shift has them (ops.velocity_gradient of the field (C, 0), its first row).
+    c_field = jnp.stack([jnp.where(fluid, c, 1.0), jnp.zeros_like(c)], axis=1)
+    smooth = ops.velocity_gradient(c_field, idx, geom, w, model.n0_n,
+                                   scene["physics.det_min"])[:, 0, :]
     l0 = model.particles.l0
     pos = np.asarray(state.position, np.float64)
     c, grad_c, smooth = (np.asarray(a, np.float64) for a in (c, grad_c, smooth))

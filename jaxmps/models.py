@@ -38,6 +38,7 @@ __all__ = [
     "SURFACE_BC",
     "SURFACE_TEST",
     "WARM_START",
+    "scale_reference",
 ]
 
 GRADIENT_REFERENCE = Registry(
@@ -133,6 +134,12 @@ def _self(p: Array, position: Array, idx: Array, w: Array, rho_g: float) -> Arra
 def _min_piezometric(p: Array, position: Array, idx: Array, w: Array, rho_g: float) -> Array:
     """P_i less the neighbourhood's drop in the piezometric pressure P + rho g z."""
     return ops.piezometric_min(p, position[:, 1], rho_g, idx, w)
+
+
+def scale_reference(p: Array, p_hat: Array, scale: float) -> Array:
+    """``physics.reference_scale``: the reference's offset scaled, P^_i -> P_i - s (P_i - P^_i)
+    (s = 1: ``p_hat`` itself, untraced; s = 0: P_i, the consistent difference form)."""
+    return p_hat if scale == 1.0 else p - scale * (p - p_hat)
 
 
 # -- gradient form --------------------------------------------------------------------------

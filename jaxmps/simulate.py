@@ -446,15 +446,16 @@ def resume(path: str | Path,
         raise OutputError(f"{str(path)!r} has no checkpoint (stopped before its first chunk "
                           "ended); start it again with --force")
     scene = from_toml(info.scene_toml)
+    cfg = scene.compile()
     settled = None
-    if scene.compile().geometry.settle > 0.0:  # the file's settled water, not settled again
+    if cfg.geometry.settle > 0.0:  # the file's settled water, not settled again
         with open_read(path) as f:
             if "particles/position0" in f:  # (files written before it settle again)
                 settled = f["particles/position0"][:]
     runner = runner_for(scene, settled)
     writer, ck = Writer.resume(path)
     try:
-        part = runner.run(duration=scene.compile().time.duration, writer=writer,
+        part = runner.run(duration=cfg.time.duration, writer=writer,
                           progress=progress,
                           resume=ck, wall_offset=ck.wall_time_s)
     except BaseException:

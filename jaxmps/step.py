@@ -381,8 +381,7 @@ class Model:
                        geom_s: ops.PairGeometry, w_n: Array):
             w_g = jnp.where(pairs.has_p_j, w_n, 0.0)
             p_hat = reference(p, r_star, pairs.idx, w_g, rho * g)
-            if scale != 1.0:  # physics.reference_scale (1: not traced, the seed's graph)
-                p_hat = p - scale * (p - p_hat)
+            p_hat = models.scale_reference(p, p_hat, scale)  # 1: not traced, the seed's graph
             grad = gradient(p, p_hat, pairs.idx, geom_s, w_g, n0_n, ph.gradient_correction,
                             ph.det_min)
             u_new = jnp.where(fluid[:, None], u_star - (dt / rho) * grad, u_star)
