@@ -110,9 +110,7 @@ def budget_step(model, params, surface0=None, mode="test", reference_scale=1.0):
         p, _ = pressure_solve(state, pairs, geom_s, surface, n_star, pr.n_k, pr.u_star)
         w_g = jnp.where(pairs.has_p_j, w_n, 0.0)
         p_hat = reference(p, pr.r_star, idx, w_g, rho * g)
-        scale = reference_scale * ph.reference_scale
-        if scale != 1.0:
-            p_hat = p - scale * (p - p_hat)
+        p_hat = models.scale_reference(p, p_hat, reference_scale * ph.reference_scale)
         full = gradient(p, p_hat, idx, geom_s, w_g, model.n0_n, ph.gradient_correction,
                         ph.det_min)
         consistent = gradient(p, p, idx, geom_s, w_g, model.n0_n, ph.gradient_correction,
@@ -248,7 +246,9 @@ def main() -> None:
     name = args.name or f"H{args.height:g}"
     print(f"{name}: E0 = {e0:.4g} J/m; work over {args.duration:g} s in E0: "
           + ", ".join(f"{k_} {v:+.3f}" for k_, v in res["work_end_over_E0"].items())
-          + f"; gamma (velocity mode) {gamma:.4f} 1/s; closure {closure:+.1e}"
+          + "; gamma (velocity mode) "
+          + (f"{gamma:.4f} 1/s" if gamma is not None else "not fitted (too few periods)")
+          + f"; closure {closure:+.1e}"
           + f"; flag changes {res['flag_changes_per_s']:.1f}/s")
     for name_, by in res["work_end_over_E0_by_layer"].items():
         print(f"  {name_:13s} " + "  ".join(f"{k_} {v:+.3f}" for k_, v in by.items()))
