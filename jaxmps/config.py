@@ -88,6 +88,7 @@ class PhysicsConfig:
     shift_coefficient: float = 2.0  # A of D = A l0 |u| dt
     shift_max: float = 0.0  # m, cap on a shift
     shift_rest: float = 0.0  # m^2, A0 l0^2: the diffusion at rest
+    shift_rest_drive: str = "gradient"  # the rest term's drive: 'gradient' or 'residual'
     ds_distance: float = 0.0  # m, DS pair distance d_s
     # theta: alpha P / dt^2 acts on P - theta P^k (0: the seed's compressible form)
     compressibility_memory: float = 0.0
@@ -344,6 +345,7 @@ def compile_scene(scene: Scene) -> Config:
         restitution=v["physics.restitution"],
         stabiliser=v["physics.stabiliser"], shift_coefficient=v["physics.shift_coefficient"],
         shift_max=v["physics.shift_max"] * l0, shift_rest=v["physics.shift_rest"] * l0**2,
+        shift_rest_drive=v["physics.shift_rest_drive"],
         ds_distance=v["physics.ds_distance"] * l0,
         compressibility_memory=v["physics.compressibility_memory"])
     solver = SolverConfig(

@@ -38,7 +38,7 @@ from jaxmps.models import (
     WARM_START,
 )
 from jaxmps.observables import OBSERVABLE
-from jaxmps.stabilise import STABILISER
+from jaxmps.stabilise import SHIFT_REST_DRIVE, STABILISER
 from jaxmps.wavemaker import PADDLE_SIGNAL, SEA_SIGNALS, SOLITARY
 
 __all__ = [
@@ -198,6 +198,13 @@ SCHEMA: dict[str, Key] = {
            "also shifted at rest (Lind et al. 2012's constant D); a displaced particle returns "
            "by about 4 A0 of its offset per step at physics.re_n = 2.1 (over 0.25 it would "
            "overshoot); only with a shifting stabiliser", 0.0, 0.25),
+        _k("physics.shift_rest_drive", str, "gradient", "-",
+           "shifting: what the rest term (physics.shift_rest) acts on: 'gradient' (grad C, as "
+           "the speed term) or 'residual' (grad C less its average over the fluid neighbours "
+           "off the surface layer: a smooth gradient such as the still water's weakly "
+           "compressible compression is left to the pressure, only the particle-scale part is "
+           "shifted at rest) or 'difference' (the MPS gradient (2/n0) sum (C_j - C_i) r w / r^2, "
+           "whose fixed point is a uniform n, as the pressure's)", choices=SHIFT_REST_DRIVE),
         _k("physics.ds_distance", float, 0.9, "l0",
            "DS: pairs closer than d_s are separated (openmps: l0 (1 - Courant number), 0.9 at "
            "its Courant number 0.1)", 0.1, 1.0),

@@ -56,7 +56,8 @@ from jax import Array
 from jaxmps import operators as ops
 from jaxmps.registry import Registry
 
-__all__ = ["STABILISER", "StabiliserSetup", "rebase_history", "ISOLATED_RATIO"]
+__all__ = ["STABILISER", "SHIFT_REST_DRIVE", "StabiliserSetup", "rebase_history", "ISOLATED_RATIO",
+           "concentration_gradient", "neighbour_average"]
 
 STABILISER = Registry(
     "physics.stabiliser",
@@ -76,6 +77,12 @@ class StabiliserSetup:
     shift_coefficient: A of D = A l0 |u| dt; shift_max: cap on |dr| (m); ds_distance: d_s (m);
     shift_rest: A0 l0^2 (m^2), added to D off the surface layer (the surface particles and
     their fluid neighbours keep the speed term only; 0: no shift at rest).
+    shift_rest_drive: what the rest term acts on: 'gradient' (grad C, as the speed term) or
+    'residual' (grad C less its average over the fluid neighbours off the surface layer, so
+    that a smooth gradient, e.g. the weakly compressible pressure's compression, is left to
+    the pressure and only the particle-scale part is shifted at rest) or 'difference' (the
+    MPS gradient of C, (2/n0) sum_j (C_j - C_i) r_ij w / r^2, whose fixed point is a uniform
+    n, the pressure's own, rather than an isotropic neighbourhood).
     """
 
     fluid: Any
@@ -93,6 +100,10 @@ class StabiliserSetup:
     shift_max: float
     ds_distance: float
     shift_rest: float = 0.0
+    shift_rest_drive: str = "gradient"
+
+
+SHIFT_REST_DRIVE = ("gradient", "residual", "difference")
 
 
 def _safe_norm(v: Array, eps: float = 0.0) -> tuple[Array, Array]:
@@ -139,6 +150,15 @@ def concentration_gradient(r: Array, idx: Array, fluid_j: Array, re_n: float, n0
     return geom, w, c, (2.0 / n0) * jnp.einsum("nk,nka->na", coef, geom.rij)
 
 
+def neighbour_average(field: Array, idx: Array, w: Array, use_j: Array) -> Array:
+    """sum_j w_ij f_j / sum_j w_ij over the neighbours j with ``use_j`` (N, K) and w > 0, the
+    particle itself left out; 0 where there is none. field (N, 2)."""
+    wj = jnp.where(use_j & (w > 0), w, 0.0)
+    total = jnp.sum(wj, axis=1)
+    acc = jnp.einsum("nk,nka->na", wj, ops.gather(field, idx))
+    return jnp.where(total[:, None] > 0, acc / jnp.where(total > 0, total, 1.0)[:, None], 0.0)
+
+
 def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Array,
            ops_surface: bool):
     """(r + dr, Taylor-corrected u, dr (N, 2) m). C_i = n_i/n0 with a non-fluid neighbour at
@@ -155,9 +175,18 @@ def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Arra
     # D_i (m^2). The rest term acts off the surface layer only: there C falls short of 1 by
     # construction (the missing neighbours above), and a shift at rest would push the rows
     # under the surface up, and the surface's corners off the walls, at every step.
-    diff = (setup.shift_coefficient * setup.l0 * speed * setup.dt
-            + jnp.where(near, 0.0, setup.shift_rest))
+    diff = setup.shift_coefficient * setup.l0 * speed * setup.dt
+    rest = jnp.where(near, 0.0, setup.shift_rest)
     isolated = n < ISOLATED_RATIO * n0
+    if setup.shift_rest_drive == "residual":
+        rest_drive = grad_c - neighbour_average(grad_c, idx, w, fluid_j & ~ops.gather(
+            near, idx, fill=True))
+    elif setup.shift_rest_drive == "difference":
+        c_j = jnp.where(fluid_j, ops.gather(c, idx), 1.0)
+        coef = jnp.where(w > 0, (c_j - c[:, None]) * w / (geom.r * geom.r), 0.0)
+        rest_drive = (2.0 / n0) * jnp.einsum("nk,nka->na", coef, geom.rij)
+    else:
+        rest_drive = grad_c
     if ops_surface:
         m = -(1.0 / n0) * jnp.einsum("nk,nka->na", w / geom.r, geom.rij)
         m_len, m_ok = _safe_norm(m, 1e-6)
@@ -167,7 +196,8 @@ def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Arra
         moves = setup.fluid & ~isolated
     else:
         moves = setup.fluid & ~isolated & ~surface
-    dr = jnp.where(moves[:, None], -diff[:, None] * grad_c, 0.0)
+    # The rest term is zero on the surface layer, so its drive needs no OPS projection.
+    dr = jnp.where(moves[:, None], -diff[:, None] * grad_c - rest[:, None] * rest_drive, 0.0)
     dr_len, dr_ok = _safe_norm(dr)
     scale = jnp.where(dr_len > setup.shift_max,
                       setup.shift_max / jnp.where(dr_ok, dr_len, 1.0), 1.0)

@@ -430,7 +430,8 @@ class Model:
             det_min=ph.det_min, beta=ph.beta, count_ratio=ph.count_ratio,
             surface_test=models.SURFACE_TEST[ph.surface_test],
             shift_coefficient=ph.shift_coefficient, shift_max=ph.shift_max,
-            ds_distance=ph.ds_distance, shift_rest=ph.shift_rest)
+            ds_distance=ph.ds_distance, shift_rest=ph.shift_rest,
+            shift_rest_drive=ph.shift_rest_drive)
         re_src = self.re_source
 
         def stabiliser(r_new: Array, u_new: Array, r_star: Array, pairs: Pairs, n_k: Array):

@@ -355,3 +355,60 @@ def test_hydrostatic_half_second_is_finite_and_quiet(name):
     # Stable: the start-up transient (about 0.1-0.2 m/s from the jitter) does not grow.
     assert vmax[-50:].max() < 0.5 * np.sqrt(sc["physics.g"] * sc["tank.depth"])
     assert vmax[-50:].max() < max(vmax[:50].max(), 0.05)
+
+
+def _graded_lattice(n: int, eps: float) -> np.ndarray:
+    """A 2-D lattice whose spacing shrinks smoothly with z: z' = z - eps z^2 / (n L0), so the
+    number density rises by about 2 eps / (n L0) per m upward, a smooth (not particle-scale)
+    gradient of C."""
+    pos = lattice(n, n, L0)
+    z = pos[:, 1] - pos[:, 1].min()
+    pos[:, 1] = z - eps * z * z / (n * L0)
+    return pos
+
+
+@pytest.mark.parametrize("drive", ["residual", "difference"])
+def test_shift_rest_drive_options_on_a_smooth_gradient(drive):
+    """physics.shift_rest_drive: on a lattice with a smooth C gradient and no particle-scale
+    disorder, 'residual' removes the smooth part (the interior is not shifted, while
+    'gradient' shifts it down the gradient); 'difference' (the MPS gradient of C) shifts it
+    the same way, from high C to low C."""
+    n = 17
+    pos = _graded_lattice(n, 0.05)
+    inner = np.zeros((n, n), bool)
+    inner[5:12, 5:12] = True
+    inner = inner.reshape(-1)
+    zero = np.zeros((n * n, 2))
+    _, _, dr_g = _apply("shift_fickian", _setup(n * n, shift_rest=0.05 * L0**2), pos, zero)
+    _, _, dr_d = _apply("shift_fickian", _setup(n * n, shift_rest=0.05 * L0**2,
+                                                shift_rest_drive=drive), pos, zero)
+    dr_g, dr_d = np.asarray(dr_g)[inner], np.asarray(dr_d)[inner]
+    # C rises with z here (closer rows above): 'gradient' shifts the interior downwards.
+    assert dr_g[:, 1].mean() < 0 and np.abs(dr_g[:, 1].mean()) > 5 * np.abs(dr_g[:, 0]).max()
+    if drive == "residual":
+        assert np.abs(dr_d).max() < 0.1 * np.abs(dr_g[:, 1]).mean()
+    else:
+        assert dr_d[:, 1].mean() < 0 and (dr_d[:, 1] < 0).all()
+
+
+def test_shift_rest_drive_residual_still_returns_a_displaced_particle():
+    """The residual drive keeps the particle-scale part: a displaced particle on a regular
+    lattice still moves back towards its site."""
+    pos = lattice(13, 13, L0)
+    c = _centre(13, 13)
+    site = pos[c].copy()
+    pos[c] += np.array([0.1, -0.05]) * L0
+    setup = _setup(169, shift_rest=0.05 * L0**2, shift_rest_drive="residual")
+    r, _, _ = _apply("shift_ops", setup, pos, np.zeros((169, 2)))
+    assert np.linalg.norm(np.asarray(r)[c] - site) < 0.9 * np.linalg.norm(pos[c] - site)
+
+
+def test_shift_rest_drive_is_checked():
+    from jaxmps.scene import SceneError
+
+    with pytest.raises(SceneError, match=r"physics.shift_rest_drive"):
+        load_scene("hydrostatic", {"physics.shift_rest_drive": "smooth"})
+    scene = load_scene("hydrostatic", {"physics.shift_rest": 0.02,
+                                       "physics.stabiliser": "shift_ops",
+                                       "physics.shift_rest_drive": "residual"})
+    assert make_model(scene).config.physics.shift_rest_drive == "residual"
