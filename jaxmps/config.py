@@ -88,7 +88,8 @@ class PhysicsConfig:
     shift_coefficient: float = 2.0  # A of D = A l0 |u| dt
     shift_max: float = 0.0  # m, cap on a shift
     shift_rest: float = 0.0  # m^2, A0 l0^2: the diffusion at rest
-    shift_rest_drive: str = "gradient"  # the rest term's drive: 'gradient' or 'residual'
+    shift_rest_drive: str = "gradient"  # the rest term's drive (SHIFT_REST_DRIVE)
+    shift_speed_cap: float = 0.0  # m^2, cap on A l0 |u| dt (0: none)
     ds_distance: float = 0.0  # m, DS pair distance d_s
     # theta: alpha P / dt^2 acts on P - theta P^k (0: the seed's compressible form)
     compressibility_memory: float = 0.0
@@ -346,6 +347,7 @@ def compile_scene(scene: Scene) -> Config:
         stabiliser=v["physics.stabiliser"], shift_coefficient=v["physics.shift_coefficient"],
         shift_max=v["physics.shift_max"] * l0, shift_rest=v["physics.shift_rest"] * l0**2,
         shift_rest_drive=v["physics.shift_rest_drive"],
+        shift_speed_cap=v["physics.shift_speed_cap"] * l0**2,
         ds_distance=v["physics.ds_distance"] * l0,
         compressibility_memory=v["physics.compressibility_memory"])
     solver = SolverConfig(

@@ -205,6 +205,11 @@ SCHEMA: dict[str, Key] = {
            "compressible compression is left to the pressure, only the particle-scale part is "
            "shifted at rest) or 'difference' (the MPS gradient (2/n0) sum (C_j - C_i) r w / r^2, "
            "whose fixed point is a uniform n, as the pressure's)", choices=SHIFT_REST_DRIVE),
+        _k("physics.shift_speed_cap", float, 0.0, "l0^2",
+           "shifting: cap on the speed term A l0 |u_i| dt (0: none), so that a large "
+           "physics.shift_coefficient shifts slow flow without overshooting in fast flow (a "
+           "displaced particle returns by about 4 D / l0^2 of its offset per step at "
+           "physics.re_n = 2.1)", 0.0, 0.25),
         _k("physics.ds_distance", float, 0.9, "l0",
            "DS: pairs closer than d_s are separated (openmps: l0 (1 - Courant number), 0.9 at "
            "its Courant number 0.1)", 0.1, 1.0),

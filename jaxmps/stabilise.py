@@ -83,6 +83,9 @@ class StabiliserSetup:
     the pressure and only the particle-scale part is shifted at rest) or 'difference' (the
     MPS gradient of C, (2/n0) sum_j (C_j - C_i) r_ij w / r^2, whose fixed point is a uniform
     n, the pressure's own, rather than an isotropic neighbourhood).
+    shift_speed_cap: cap (m^2) on the speed term A l0 |u| dt (0: none), so that a large A
+    shifts slow flow strongly without overshooting where the flow is fast (a displaced
+    particle returns by about 4 D / l0^2 of its offset per step, over 1 at D > 0.25 l0^2).
     """
 
     fluid: Any
@@ -101,6 +104,7 @@ class StabiliserSetup:
     ds_distance: float
     shift_rest: float = 0.0
     shift_rest_drive: str = "gradient"
+    shift_speed_cap: float = 0.0
 
 
 SHIFT_REST_DRIVE = ("gradient", "residual", "difference")
@@ -176,6 +180,8 @@ def _shift(setup: StabiliserSetup, r: Array, u: Array, idx: Array, fluid_j: Arra
     # construction (the missing neighbours above), and a shift at rest would push the rows
     # under the surface up, and the surface's corners off the walls, at every step.
     diff = setup.shift_coefficient * setup.l0 * speed * setup.dt
+    if setup.shift_speed_cap > 0.0:
+        diff = jnp.minimum(diff, setup.shift_speed_cap)
     rest = jnp.where(near, 0.0, setup.shift_rest)
     isolated = n < ISOLATED_RATIO * n0
     if setup.shift_rest_drive == "residual":

@@ -431,7 +431,7 @@ class Model:
             surface_test=models.SURFACE_TEST[ph.surface_test],
             shift_coefficient=ph.shift_coefficient, shift_max=ph.shift_max,
             ds_distance=ph.ds_distance, shift_rest=ph.shift_rest,
-            shift_rest_drive=ph.shift_rest_drive)
+            shift_rest_drive=ph.shift_rest_drive, shift_speed_cap=ph.shift_speed_cap)
         re_src = self.re_source
 
         def stabiliser(r_new: Array, u_new: Array, r_star: Array, pairs: Pairs, n_k: Array):

@@ -412,3 +412,27 @@ def test_shift_rest_drive_is_checked():
                                        "physics.stabiliser": "shift_ops",
                                        "physics.shift_rest_drive": "residual"})
     assert make_model(scene).config.physics.shift_rest_drive == "residual"
+
+
+def test_shift_speed_cap_limits_the_speed_term():
+    """physics.shift_speed_cap: D = min(A l0 |u| dt, cap); a fast particle displaced from its
+    site is shifted by the capped D, a slow one as without the cap."""
+    pos = lattice(13, 13, L0)
+    c = _centre(13, 13)
+    pos[c] += np.array([0.1, -0.05]) * L0
+    for speed, capped in ((0.2, True), (0.01, False)):  # D = 0.2 and 0.01 l0^2 uncapped
+        u = np.tile([speed, 0.0], (169, 1))
+        big = dict(shift_coefficient=10.0, shift_max=1.0 * L0)
+        _, _, dr = _apply("shift_fickian", _setup(169, **big), pos, u)
+        _, _, dr_cap = _apply("shift_fickian", _setup(169, shift_speed_cap=0.05 * L0**2, **big),
+                              pos, u)
+        a, b = np.asarray(dr)[c], np.asarray(dr_cap)[c]
+        d_free = 10.0 * L0 * speed * DT
+        if capped:
+            np.testing.assert_allclose(b, a * (0.05 * L0**2 / d_free), rtol=1e-5)
+        else:
+            np.testing.assert_allclose(b, a, rtol=1e-6)
+    from jaxmps.scene import SceneError
+
+    with pytest.raises(SceneError, match=r"physics.shift_speed_cap: 0.5 is outside"):
+        load_scene("hydrostatic", {"physics.shift_speed_cap": 0.5})
