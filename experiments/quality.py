@@ -68,6 +68,7 @@ from jaxmps.analysis import score_gauges, wave_case, window  # noqa: E402
 from jaxmps.gauges import column_mass  # noqa: E402
 from jaxmps.observables import OBSERVABLE  # noqa: E402
 from jaxmps.scene import from_toml, parse_override  # noqa: E402
+from jaxmps.simulate import SimulationError  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
 from jaxmps.trajectory import trajectory  # noqa: E402
 
@@ -244,8 +245,14 @@ def part_standing(config: str, sets: dict, part: str, set_args: list[str],
 
 # -- (c), (e) flume scoring -------------------------------------------------------------------
 def _flume(scene_name: str, over: dict) -> tuple[dict, object]:
+    """Run and score a flume scene; a run that stops (SimulationError: overflow, escaped or
+    non-finite particles) is returned as ``{"failed": message}``, not raised, so that the
+    configuration keeps its failing figure."""
     scene = load_scene(scene_name, over)
-    res = simulate(scene)
+    try:
+        res = simulate(scene)
+    except SimulationError as err:
+        return {"scene_name": scene_name, "overrides": over, "failed": str(err)}, scene
     t, eta = res.gauge_t, res.gauge_eta
     scores = score_gauges(scene, t, eta)
     return {"scene_name": scene_name, "overrides": over, **_cost(res), "gauges": scores,
@@ -256,6 +263,8 @@ def part_linear(config: str, sets: dict) -> tuple[dict, object]:
     xs = [round(1.5 + 0.5 * i, 2) for i in range(11)]
     over = {"wave.height": 0.03, "gauges.x": xs, "output.frame_interval": 0.0, **sets}
     out, scene = _flume("linear", over)
+    if "failed" in out:
+        return out, scene
     t, eta = out.pop("t"), out.pop("eta")
     case = wave_case(scene)
     t0 = max(window(scene, x, t[-1])[0] for x in xs)
@@ -294,18 +303,22 @@ def part_seed(config: str, sets: dict, spacing: float | None,
                 "reused_from": {"json": str(reuse), "commit": src["commit"],
                                 "command": src["command"], "date": src["date"]}}, scene
     out, scene = _flume("stokes2", over)
-    out.pop("t"), out.pop("eta")
+    out.pop("t", None), out.pop("eta", None)
     return out, scene
 
 
 # -- (d) scatter ------------------------------------------------------------------------------
 def part_scatter(config: str, sets: dict, scene_name: str, members: int) -> tuple[dict, dict]:
-    rows, scenes = [], {}
+    rows, scenes, failed = [], {}, []
     for seed in range(1, members + 1):
         over = {"particles.jitter": JITTER, "particles.seed": seed,
                 "output.frame_interval": 0.0, **sets}
         r, scene = _flume(scene_name, over)
         scenes[f"seed{seed}"] = scene
+        if "failed" in r:
+            failed.append({"seed": seed, "failed": r["failed"]})
+            print(f"member {seed}: failed: {r['failed']}", flush=True)
+            continue
         t, eta = r.pop("t"), r.pop("eta")
         case = wave_case(scene)
         xs = list(scene["gauges.x"])
@@ -324,6 +337,10 @@ def part_scatter(config: str, sets: dict, scene_name: str, members: int) -> tupl
                      "cg_iterations_mean": r["cg_iterations_mean"]})
         print(f"member {seed}: heights {rows[-1]['heights']}, incident "
               f"{rows[-1]['incident_height']:.5f} m", flush=True)
+    if len(rows) < 2:  # no spread to report
+        return {"scene_name": scene_name, "members": members, "jitter_l0": JITTER,
+                "failed": f"{len(failed)} of {members} members failed",
+                "failed_members": failed, "rows": rows}, scenes
     h = np.asarray([r["heights"] for r in rows], np.float64)
     hi = np.asarray([r["incident_height"] for r in rows], np.float64)
     out = {"scene_name": scene_name, "members": members, "jitter_l0": JITTER,
@@ -335,7 +352,7 @@ def part_scatter(config: str, sets: dict, scene_name: str, members: int) -> tupl
            "incident_height_std_relative": float(hi.std(ddof=1) / hi.mean()),
            "wall_time_s": float(sum(r["wall_time_s"] for r in rows)),
            "cg_iterations_mean": float(np.mean([r["cg_iterations_mean"] for r in rows])),
-           "rows": rows}
+           "rows": rows, "failed_members": failed}
     return out, scenes
 
 
@@ -373,7 +390,9 @@ def table() -> None:
                 vals[c] = None
         rows.append((figure, target, vals))
 
-    add("still: failed", "-", lambda p: p["still"].get("failed") and "FAILED")
+    for part in ("still", "linear", "default", "scatter_small", "scatter_default", "seed",
+                 "seed025"):
+        add(f"{part}: failed", "-", lambda p, part=part: p[part].get("failed") and "FAILED")
     add("still: rms speed after 2 s (mm/s)", "<= 1",
         lambda p: 1e3 * p["still"]["rms_speed_after_2s"])
     add("still: max speed after 2 s (mm/s)", "<= 5",
@@ -530,7 +549,7 @@ def main() -> None:
             out, scene = part_linear(args.config, sets)
         elif part == "default":
             out, scene = _flume("default", {"output.frame_interval": 0.0, **sets})
-            out.pop("t"), out.pop("eta")
+            out.pop("t", None), out.pop("eta", None)
         elif part == "scatter_small":
             out, scene = part_scatter(args.config, sets, "small_flume", args.members)
         elif part == "scatter_default":
