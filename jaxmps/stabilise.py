@@ -39,7 +39,11 @@ Formulas (r_ij = r_j - r_i, w = re_n/r - 1, d = 2, n0 at re_n):
   or a fluid particle with a surface fluid neighbour within re_n gets
   dr_i = -D_i (grad C_i - (n_i . grad C_i) n_i), n_i the unit vector of
   -(1/n0) sum_j w r_ij / r (polymps ``calcNormalParticles``); isolated particles not shifted.
-- Both shifts: |dr_i| capped at ``shift_max``; then u_i' = u_i + G_i dr_i with G_i the corrected
+- Both shifts: D_i = min(A l0 |u_i| dt, ``shift_speed_cap``) (no cap at 0) plus, off the
+  surface layer, the rest term A0 l0^2 (``shift_rest``) acting on ``shift_rest_drive``: grad C
+  ('gradient'), grad C less its average over the fluid neighbours off the surface layer
+  ('residual'), or the MPS gradient (2/n0) sum_j (C_j - C_i) r_ij w / r^2 ('difference');
+  |dr_i| capped at ``shift_max``; then u_i' = u_i + G_i dr_i with G_i the corrected
   velocity gradient over fluid neighbours (:func:`jaxmps.operators.velocity_gradient`), exact
   for a linear velocity field.
 """
