@@ -801,6 +801,8 @@ RULES: tuple[str, ...] = (
     " / (4 h^3)), S the stroke); warned: a gauge within arccosh(10)/(2 K) of the end wall (its "
     "reflection over 1 % of H as the crest passes), a crest after time.duration",
     "physics.shift_rest > 0 only with physics.stabiliser = 'shift_fickian' or 'shift_ops'",
+    "physics.shift_speed_cap > 0 only with a shifting physics.stabiliser; "
+    "physics.shift_rest_drive other than 'gradient' only with physics.shift_rest > 0",
 )
 """Cross-key rules checked at load time (documentation: :func:`keys_markdown`)."""
 
@@ -950,6 +952,14 @@ def resolve(values: Mapping[str, Any]) -> Scene:
         raise SceneError(f"physics.shift_rest: {out['physics.shift_rest']!r} acts only with "
                          "physics.stabiliser = 'shift_fickian' or 'shift_ops' (it is "
                          f"{out['physics.stabiliser']!r})")
+    if out["physics.shift_speed_cap"] > 0.0 and not out["physics.stabiliser"].startswith("shift"):
+        raise SceneError(f"physics.shift_speed_cap: {out['physics.shift_speed_cap']!r} acts only "
+                         "with physics.stabiliser = 'shift_fickian' or 'shift_ops' (it is "
+                         f"{out['physics.stabiliser']!r})")
+    if out["physics.shift_rest_drive"] != "gradient" and out["physics.shift_rest"] <= 0.0:
+        raise SceneError(f"physics.shift_rest_drive: {out['physics.shift_rest_drive']!r} acts "
+                         "only with physics.shift_rest > 0 (it is "
+                         f"{out['physics.shift_rest']!r}); 'gradient' is the default")
     if scene_type == "flume":
         from jaxmps import wavetheory  # numpy only
 

@@ -408,6 +408,10 @@ def test_shift_rest_drive_is_checked():
 
     with pytest.raises(SceneError, match=r"physics.shift_rest_drive"):
         load_scene("hydrostatic", {"physics.shift_rest_drive": "smooth"})
+    with pytest.raises(SceneError, match=r"physics.shift_rest_drive: 'residual' acts only with "
+                                         r"physics.shift_rest > 0 \(it is 0.0\)"):
+        load_scene("hydrostatic", {"physics.shift_rest_drive": "residual",
+                                   "physics.stabiliser": "shift_ops"})
     scene = load_scene("hydrostatic", {"physics.shift_rest": 0.02,
                                        "physics.stabiliser": "shift_ops",
                                        "physics.shift_rest_drive": "residual"})
@@ -436,3 +440,11 @@ def test_shift_speed_cap_limits_the_speed_term():
 
     with pytest.raises(SceneError, match=r"physics.shift_speed_cap: 0.5 is outside"):
         load_scene("hydrostatic", {"physics.shift_speed_cap": 0.5})
+    with pytest.raises(SceneError, match=r"physics.shift_speed_cap: 0.05 acts only with "
+                                         r"physics.stabiliser = 'shift_fickian' or 'shift_ops' "
+                                         r"\(it is 'none'\)"):
+        load_scene("hydrostatic", {"physics.shift_speed_cap": 0.05})
+    scene = load_scene("hydrostatic", {"physics.shift_speed_cap": 0.05,
+                                       "physics.stabiliser": "shift_ops",
+                                       "particles.spacing": 0.025})
+    assert scene.compile().physics.shift_speed_cap == pytest.approx(0.05 * 0.025**2)
