@@ -43,6 +43,7 @@ from jaxmps import operators as ops  # noqa: E402
 from jaxmps.scene import parse_override  # noqa: E402
 from jaxmps.stabilise import concentration_gradient  # noqa: E402
 from jaxmps.step import default_params, make_model  # noqa: E402
+from jaxmps.trajectory import trajectory  # noqa: E402
 
 
 def main() -> None:
@@ -64,15 +65,8 @@ def main() -> None:
     inner_steps = max(1, round(args.every / dt))
     n_samples = max(1, round(args.duration / (inner_steps * dt)))
 
-    @jax.jit
-    def advance(state, nbrs):
-        def body(carry, _):
-            s, nb = carry
-            s, nb, diag = step(s, params, nb)
-            return (s, nb), diag.n_bad
-
-        (state, nbrs), bad = jax.lax.scan(body, (state, nbrs), None, length=inner_steps)
-        return state, nbrs, jnp.max(bad), nbrs.did_buffer_overflow
+    # One sample of inner_steps steps per call; the host reads the lattice between calls.
+    advance = jax.jit(trajectory(step, lambda s: (), 1, inner_steps))
 
     fluid = model.fluid_np
     fluid_j_of = jnp.asarray(fluid)
@@ -83,10 +77,11 @@ def main() -> None:
     t0 = time.perf_counter()
     for k in range(n_samples):
         r0 = np.asarray(state.position, np.float64)
-        state, nbrs, bad, overflow = advance(state, nbrs)
-        if bool(overflow) or int(bad) > 0:
+        (state, nbrs), (_, diag) = advance((state, nbrs), params)
+        overflow, bad = bool(nbrs.did_buffer_overflow), int(np.max(np.asarray(diag.n_bad)))
+        if overflow or bad > 0:
             failed = f"t = {(k + 1) * inner_steps * dt:.2f} s: " + (
-                "neighbour list overflow" if bool(overflow) else f"{int(bad)} bad particles")
+                "neighbour list overflow" if overflow else f"{bad} bad particles")
             break
         r1 = np.asarray(state.position, np.float64)
         idx = nbrs.idx
